@@ -1,0 +1,11 @@
+//! Online estimators that run beside the law: the tip contact force (eq. 15), the paper's
+//! COM estimator (eq. 19) and a wrist-wrench least-squares identification of the object's
+//! mass, COM and inertia (beyond the paper; see `ahpf-planar.md` §4).
+
+pub mod com;
+pub mod contact;
+pub mod rls;
+
+pub use com::{ComEstimator, ComGains};
+pub use contact::contact_force_estimate;
+pub use rls::{InertialEstimate, RlsConfig, RlsEstimator};

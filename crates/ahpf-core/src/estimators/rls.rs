@@ -1,0 +1,220 @@
+//! Wrist-wrench identification of the object's mass, COM and inertia (beyond the paper).
+//!
+//! Eq. 19 cannot locate a mass centre (see [`super::com`]). The object's Newton–Euler
+//! equations about a reference point `P` (here the measured tip) are linear in
+//! `θ = (m, m c_x, m c_y, I_P)`, with `c` the tip→COM vector in the object frame and `I_P`
+//! the inertia about the tip:
+//!
+//! - force: `f₁ + f₂ + F_t = m (a_P − g⃗) + (α S − ω² I) R (m c)`,
+//! - moment about the tip: `τ₁ + τ₂ + r₁×f₁ + r₂×f₂ = I_P α + (R m c) × (a_P − g⃗)`,
+//!
+//! where `r_i` is tip→grasp `i`, `ω`, `α` the object's rate and angular acceleration and
+//! `S v = (−v_y, v_x)`. The tip force `F_t` is unknown, but a frictionless contact pushes
+//! along the known normal with no moment about the tip, so when a surface is present only the
+//! tangential force row and the moment row are used: both stay exact in contact. In free
+//! space all three rows are used.
+//!
+//! Accelerations come from differentiated vision velocities; the regressor rows and the
+//! measured wrenches pass through the same first-order low-pass (time constant
+//! `filter_tau_s`) so the filter's lag does not bias the fit. Recursive least squares with
+//! exponential forgetting, one scalar row at a time (no matrix inverse), with the covariance
+//! trace bounded so forgetting cannot blow it up when the motion stops exciting it.
+
+use nalgebra::{Matrix4, RealField, SMatrix, Vector2, Vector3, Vector4};
+
+use crate::grasp::{cross2, perp, rot2};
+
+/// Configuration of the RLS identification.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RlsConfig<T> {
+    /// Forgetting factor per sample, in (0, 1] (typical 0.999 with exact sensors, 0.9999 with
+    /// noise).
+    pub forgetting: T,
+    /// Low-pass time constant applied to both sides of the regression, s (typical 0.01).
+    pub filter_tau_s: T,
+    /// Initial covariance (diagonal), in squared parameter units (typical 100).
+    pub initial_covariance: T,
+    /// Upper bound on the covariance trace (typical 1e4).
+    pub max_covariance_trace: T,
+}
+
+/// What the RLS has identified, in physical form.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct InertialEstimate<T: RealField + Copy> {
+    /// Object mass `m̂_o`, kg.
+    pub mass_kg: T,
+    /// Tip→COM vector in the object frame, m.
+    pub tip_to_com_obj: Vector2<T>,
+    /// Inertia about the COM `Î_o`, kg·m².
+    pub inertia_kgm2: T,
+}
+
+/// One sample of the signals the RLS needs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RlsSample<T: RealField + Copy> {
+    /// Tip position (m) and object angle (rad): the tip pose from vision.
+    pub x_t: Vector3<T>,
+    /// Tip twist from vision (m/s, rad/s).
+    pub xd_t: Vector3<T>,
+    /// Grasp positions, m.
+    pub p_e: [Vector2<T>; 2],
+    /// Wrist wrenches on the object (N, N·m).
+    pub f_e: [Vector3<T>; 2],
+    /// Unit surface normal at the tip when a surface is present (then only the tangential and
+    /// moment rows are used).
+    pub normal: Option<Vector2<T>>,
+}
+
+/// State of the RLS identification.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RlsEstimator<T: RealField + Copy> {
+    theta: Vector4<T>,
+    cov: Matrix4<T>,
+    prev_twist: Option<Vector3<T>>,
+    h_filt: SMatrix<T, 3, 4>,
+    y_filt: Vector3<T>,
+    filter_primed: bool,
+}
+
+impl<T: RealField + Copy> RlsEstimator<T> {
+    /// Starts from a guess of the mass (kg), tip→COM vector (object frame, m) and inertia
+    /// about the COM (kg·m²).
+    pub fn new(cfg: &RlsConfig<T>, guess: &InertialEstimate<T>) -> Self {
+        let m = guess.mass_kg;
+        let c = guess.tip_to_com_obj;
+        let theta = Vector4::new(
+            m,
+            m * c.x,
+            m * c.y,
+            guess.inertia_kgm2 + m * c.norm_squared(),
+        );
+        Self {
+            theta,
+            cov: Matrix4::identity() * cfg.initial_covariance,
+            prev_twist: None,
+            h_filt: SMatrix::zeros(),
+            y_filt: Vector3::zeros(),
+            filter_primed: false,
+        }
+    }
+
+    /// The raw parameter vector `(m, m c_x, m c_y, I_P)`.
+    pub fn theta(&self) -> &Vector4<T> {
+        &self.theta
+    }
+
+    /// The current estimate in physical form. If the identified mass is not positive the
+    /// COM is reported at the tip.
+    pub fn estimate(&self) -> InertialEstimate<T> {
+        let m = self.theta.x;
+        let mc = Vector2::new(self.theta.y, self.theta.z);
+        let c = if m > T::zero() {
+            mc / m
+        } else {
+            Vector2::zeros()
+        };
+        InertialEstimate {
+            mass_kg: m,
+            tip_to_com_obj: c,
+            inertia_kgm2: self.theta.w - m * c.norm_squared(),
+        }
+    }
+
+    /// Estimated COM in world coordinates, m, for tip pose `x_t`.
+    pub fn com_world(&self, x_t: &Vector3<T>) -> Vector2<T> {
+        let e = self.estimate();
+        Vector2::new(x_t.x, x_t.y) + rot2(x_t.z) * e.tip_to_com_obj
+    }
+
+    /// The state after one sample, without mutating `self` (the caller commits it).
+    pub fn updated(&self, cfg: &RlsConfig<T>, s: &RlsSample<T>, gravity: T, dt: T) -> Self {
+        let mut next = *self;
+        let twist = s.xd_t;
+        let Some(prev) = self.prev_twist else {
+            next.prev_twist = Some(twist);
+            return next;
+        };
+        next.prev_twist = Some(twist);
+        let acc = (twist - prev) / dt;
+        let omega = twist.z;
+        let alpha = acc.z;
+        let a = Vector2::new(acc.x, acc.y + gravity); // a_P − g⃗
+        let r = rot2(s.x_t.z);
+        let p_t = Vector2::new(s.x_t.x, s.x_t.y);
+        // Force rows: [a, (αS − ω²I) R, 0].
+        let z = T::zero();
+        let w2 = omega * omega;
+        // (αS − ω²I)·R with R = R(θ) = [[c, −s], [s, c]], expanded.
+        let (sn, cs) = s.x_t.z.sin_cos();
+        let b00 = -w2 * cs - alpha * sn;
+        let b01 = w2 * sn - alpha * cs;
+        let b10 = alpha * cs - w2 * sn;
+        let b11 = -alpha * sn - w2 * cs;
+        // Moment row: [0, (Rᵀ(a_y, −a_x))ᵀ, α].
+        let mrow = r.transpose() * Vector2::new(a.y, -a.x);
+        #[rustfmt::skip]
+        let h = SMatrix::<T, 3, 4>::new(
+            a.x, b00, b01, z,
+            a.y, b10, b11, z,
+            z, mrow.x, mrow.y, alpha,
+        );
+        let [f1, f2] = s.f_e;
+        let r1 = s.p_e[0] - p_t;
+        let r2 = s.p_e[1] - p_t;
+        let moment = f1.z
+            + f2.z
+            + cross2(&r1, &Vector2::new(f1.x, f1.y))
+            + cross2(&r2, &Vector2::new(f2.x, f2.y));
+        let y = Vector3::new(f1.x + f2.x, f1.y + f2.y, moment);
+        // Same first-order low-pass on both sides.
+        if next.filter_primed {
+            let k = dt / (cfg.filter_tau_s + dt);
+            next.h_filt += (h - next.h_filt) * k;
+            next.y_filt += (y - next.y_filt) * k;
+        } else {
+            next.h_filt = h;
+            next.y_filt = y;
+            next.filter_primed = true;
+        }
+        let hf = next.h_filt;
+        let yf = next.y_filt;
+        let mut forget = cfg.forgetting;
+        if next.cov.trace() > cfg.max_covariance_trace {
+            forget = T::one();
+        }
+        match s.normal {
+            Some(n) => {
+                let t = perp(&n);
+                let h_t = hf.row(0).transpose() * t.x + hf.row(1).transpose() * t.y;
+                let y_t = yf.x * t.x + yf.y * t.y;
+                next.rls_row(&h_t, y_t, forget);
+                next.rls_row(&hf.row(2).transpose(), yf.z, T::one());
+            }
+            None => {
+                next.rls_row(&hf.row(0).transpose(), yf.x, forget);
+                next.rls_row(&hf.row(1).transpose(), yf.y, T::one());
+                next.rls_row(&hf.row(2).transpose(), yf.z, T::one());
+            }
+        }
+        next
+    }
+
+    /// One scalar RLS update with forgetting `lambda`.
+    fn rls_row(&mut self, h: &Vector4<T>, y: T, lambda: T) {
+        let ph = self.cov * h;
+        let denom = lambda + h.dot(&ph);
+        if !(denom > T::zero()) {
+            return;
+        }
+        let k = ph / denom;
+        let err = y - h.dot(&self.theta);
+        let theta = self.theta + k * err;
+        let cov = (self.cov - k * ph.transpose()) / lambda;
+        // Keep the covariance symmetric against rounding.
+        let cov = (cov + cov.transpose()) * T::from_subset(&0.5);
+        if theta.iter().all(|v| v.is_finite()) && cov.iter().all(|v| v.is_finite()) {
+            self.theta = theta;
+            self.cov = cov;
+        }
+    }
+}

@@ -1,0 +1,35 @@
+#![no_std]
+#![doc = include_str!("../README.md")]
+#![forbid(unsafe_code)]
+#![deny(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::panic,
+    clippy::indexing_slicing,
+    clippy::unreachable,
+    clippy::todo,
+    clippy::unimplemented
+)]
+#![warn(missing_docs)]
+// `!(x > 0)` is used on purpose: unlike `x <= 0` it also rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+pub mod config;
+pub mod control_law;
+pub mod error;
+pub mod estimators;
+pub mod grasp;
+pub mod kinematics;
+pub mod pinv;
+pub mod regressors;
+pub mod surface;
+pub mod types;
+
+pub use config::{Config, ConfigBuilder, Gains, Scheme};
+pub use control_law::{Controller, State};
+pub use error::{ConfigError, StepError};
+pub use surface::Surface;
+pub use types::{Command, Measurement, Reference};
+
+/// Standard gravity used by the paper's planar model, m/s² (acts along −y).
+pub const GRAVITY_M_PER_S2: f64 = 9.81;
