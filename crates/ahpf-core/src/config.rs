@@ -98,6 +98,10 @@ pub struct Gains<T> {
     pub l_fi: T,
     /// `L_Jod`, object dynamics adaptation (paper: 10).
     pub l_jod: T,
+    /// Leakage (σ-modification) of every adaptive estimate towards its initial value, 1/s
+    /// (paper: 0, i.e. none; typical 0.1–1 for robustness against drift in the directions
+    /// the closed chain cannot observe).
+    pub sigma: T,
     /// Damped pseudoinverse, eq. 27 (paper: λ_max = 0.1, ε = 0.05).
     pub damping: Damping<T>,
     /// COM estimator, eq. 19 (paper: φ = 1000, ν = 5).
@@ -120,6 +124,7 @@ impl<T: RealField + Copy> Gains<T> {
             l_ft: c(0.5),
             l_fi: c(1.2),
             l_jod: c(10.0),
+            sigma: c(0.0),
             damping: Damping {
                 lambda_max: c(0.1),
                 epsilon: c(0.05),
@@ -248,6 +253,11 @@ pub struct Limits<T: RealField + Copy> {
     /// Contact detected when `λ̂_t` exceeds this, N (typical 1). The contact-force integral
     /// only integrates in contact and decays otherwise, so it cannot wind up in free flight.
     pub contact_threshold_n: T,
+    /// The contact-force integral also integrates while the tip (by vision, against the known
+    /// surface) is within this distance of the surface, m (typical 0.002). Without it the
+    /// adaptive terms learn to hold the tip exactly on the surface path, the force loop never
+    /// sees contact and the tip never presses (a deadlock seen in S2).
+    pub contact_band_m: T,
     /// Decay rate of the contact-force integral out of contact, 1/s (typical 10).
     pub contact_integral_leak_per_s: T,
     /// Bound on both force-error integrals `|Δλ_F|`, N·s (typical 20).
@@ -421,6 +431,7 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
             min_grasp_distance_m: c(0.01),
             grasp_distance_m: Some((c(ps::GRASP_DISTANCE_M), c(0.02))),
             contact_threshold_n: c(1.0),
+            contact_band_m: c(0.002),
             contact_integral_leak_per_s: c(10.0),
             max_force_integral_ns: c(20.0),
         };
@@ -501,7 +512,7 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
             ("limits.dt_max_s", cfg.limits.dt_max_s),
             ("rls.filter_tau_s", cfg.rls.filter_tau_s),
         ];
-        let non_negative: [(&'static str, T); 10] = [
+        let non_negative: [(&'static str, T); 11] = [
             ("gamma", g.gamma),
             ("beta", g.beta),
             ("kappa", g.kappa),
@@ -512,6 +523,7 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
             ("l_jod", g.l_jod),
             ("com.phi", g.com.phi),
             ("com.nu", g.com.nu),
+            ("sigma", g.sigma),
         ];
         for (name, v) in positive.iter().chain(non_negative.iter()) {
             if !v.is_finite() {
@@ -529,7 +541,7 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
             }
         }
         let l = &cfg.limits;
-        let lim_pos: [(&'static str, T); 6] = [
+        let lim_pos: [(&'static str, T); 7] = [
             ("limits.max_wrist_force_n", l.max_wrist_force_n),
             ("limits.max_wrist_torque_nm", l.max_wrist_torque_nm),
             ("limits.min_grasp_distance_m", l.min_grasp_distance_m),
@@ -539,6 +551,7 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
                 l.contact_integral_leak_per_s,
             ),
             ("limits.contact_threshold_n", l.contact_threshold_n),
+            ("limits.contact_band_m", l.contact_band_m),
         ];
         for (name, v) in lim_pos {
             if !v.is_finite() {

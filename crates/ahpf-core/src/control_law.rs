@@ -384,6 +384,7 @@ impl<T: RealField + Copy> Controller<T> {
             None => zero,
         };
         let in_contact = surf.is_some() && lambda_t_hat > lim.contact_threshold_n;
+        let near_surface = surf.is_some_and(|sp| sp.penetration_m > -lim.contact_band_m);
         let dl_t = if surf.is_some() {
             r.lambda_td - lambda_t_hat
         } else {
@@ -391,7 +392,7 @@ impl<T: RealField + Copy> Controller<T> {
         };
         let dl_i = r.lambda_id - lambda_i;
         let imax = lim.max_force_integral_ns;
-        let dl_ft = if in_contact {
+        let dl_ft = if in_contact || near_surface {
             (state.dl_ft + dl_t * dt).max(-imax).min(imax)
         } else {
             state.dl_ft / (T::one() + lim.contact_integral_leak_per_s * dt)
@@ -526,27 +527,31 @@ impl<T: RealField + Copy> Controller<T> {
         let mut est_next = *est;
         if adaptive {
             let b = &cfg.bounds;
+            let i0 = &cfg.initial;
+            let leak = g.sigma * dt;
             for a in 0..2 {
-                if let (Some(th), Some(y), Some(sa), Some(bd)) = (
+                if let (Some(th), Some(y), Some(sa), Some(bd), Some(th0)) = (
                     est_next.theta_d.get_mut(a),
                     y_d.get(a),
                     ss.get(a),
                     b.theta_d.get(a),
+                    i0.theta_d.get(a),
                 ) {
-                    *th = bd.project(&(*th + y.transpose() * sa * (g.l_d * dt)));
+                    let upd = y.transpose() * sa * (g.l_d * dt) - (*th - th0) * leak;
+                    *th = bd.project(&(*th + upd));
                 }
             }
-            est_next.theta_jod = b
-                .theta_jod
-                .project(&(est.theta_jod + y_jod.transpose() * s * (g.l_jod * dt)));
+            let upd =
+                y_jod.transpose() * s * (g.l_jod * dt) - (est.theta_jod - i0.theta_jod) * leak;
+            est_next.theta_jod = b.theta_jod.project(&(est.theta_jod + upd));
             if let Some(y) = &y_ft {
-                est_next.theta_ft = b
-                    .theta_ft
-                    .project(&(est.theta_ft - y.transpose() * s * (g.l_ft * lam_t * dt)));
+                let upd = -(y.transpose() * s * (g.l_ft * lam_t * dt))
+                    - (est.theta_ft - i0.theta_ft) * leak;
+                est_next.theta_ft = b.theta_ft.project(&(est.theta_ft + upd));
             }
-            est_next.theta_fi = b
-                .theta_fi
-                .project(&(est.theta_fi + y_fi.transpose() * s * (g.l_fi * lam_i * dt)));
+            let upd =
+                y_fi.transpose() * s * (g.l_fi * lam_i * dt) - (est.theta_fi - i0.theta_fi) * leak;
+            est_next.theta_fi = b.theta_fi.project(&(est.theta_fi + upd));
             let mut x_tilde_dot = r.xd_td - m.xd_t;
             x_tilde_dot += x_tilde * g.alpha;
             let kv = split(&(geom.w.transpose() * (x_tilde_dot * g.k)));
@@ -554,7 +559,9 @@ impl<T: RealField + Copy> Controller<T> {
             let two = T::one() + T::one();
             let dk = join(&(y_k[0].transpose() * kv[0]), &(y_k[1].transpose() * kv[1]))
                 * (two * g.l_k * dt);
-            est_next.theta_k = b.theta_k.project(&(est.theta_k - dk));
+            est_next.theta_k = b
+                .theta_k
+                .project(&(est.theta_k - dk - (est.theta_k - i0.theta_k) * leak));
         }
         let est_ok = finite(&est_next.theta_k)
             && est_next.theta_d.iter().all(finite)

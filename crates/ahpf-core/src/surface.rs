@@ -42,17 +42,27 @@ pub struct SurfacePoint<T: RealField + Copy> {
 
 impl<T: RealField + Copy> Surface<T> {
     /// The flat surface of scenario S2 rotated freely: a line given by `a·x + b·y = c` with the
-    /// environment on the side `a·x + b·y > c`. Returns `None` when `(a, b)` is zero or any
-    /// input is not finite.
+    /// environment on the side `a·x + b·y > c`. Returns `None` when `(a, b)` is zero, any
+    /// input is not finite, or the line lies too far away to be represented.
+    ///
+    /// The coefficients are first divided by `max(|a|, |b|)`, so `|(a, b)|²` can neither
+    /// overflow nor underflow whatever their scale.
     pub fn flat_from_line(a: T, b: T, c: T) -> Option<Self> {
-        let g = Vector2::new(a, b);
-        let norm = g.norm();
-        if !(a.is_finite() && b.is_finite() && c.is_finite()) || norm <= T::zero() {
+        if !(a.is_finite() && b.is_finite() && c.is_finite()) {
             return None;
         }
+        let scale = a.abs().max(b.abs());
+        if !(scale > T::zero()) {
+            return None;
+        }
+        let g = Vector2::new(a / scale, b / scale);
+        let c = c / scale;
+        // |g| ∈ [1, √2].
+        let norm = g.norm();
         let normal = -g / norm;
         let point = g * (c / (norm * norm));
-        Some(Surface::Flat { point, normal })
+        let surface = Surface::Flat { point, normal };
+        surface.is_valid().then_some(surface)
     }
 
     /// `true` for [`Surface::None`].

@@ -14,11 +14,24 @@
 //! tangential force row and the moment row are used: both stay exact in contact. In free
 //! space all three rows are used.
 //!
-//! Accelerations come from differentiated vision velocities; the regressor rows and the
-//! measured wrenches pass through the same first-order low-pass (time constant
-//! `filter_tau_s`) so the filter's lag does not bias the fit. Recursive least squares with
-//! exponential forgetting, one scalar row at a time (no matrix inverse), with the covariance
-//! trace bounded so forgetting cannot blow it up when the motion stops exciting it.
+//! Accelerations come from differentiated vision velocities `(v_k − v_{k−1})/dt`, which are
+//! second-order accurate at the middle of the sample interval; every other signal (angle,
+//! rate, wrenches, positions) is therefore taken at that midpoint too, as the mean of the two
+//! samples. (Pairing the difference with the newest sample instead biases the fit by O(dt):
+//! 0.17 mm of COM and 0.4 % of inertia at 1 kHz with exact data.)
+//!
+//! In contact each sample's wrench is projected on its own tangent before anything else, so
+//! the unknown normal force cancels exactly even when the normal turns; the projected rows,
+//! not the world rows, are then filtered. (Filtering world rows and projecting the filtered
+//! force on the current tangent leaks the lagged normal force into the tangential row: on a
+//! normal turning at 1 rad/s that biased the COM by 0.1 m.)
+//!
+//! The regressor rows and the measured wrenches pass through the same first-order low-pass
+//! (time constant `filter_tau_s`) so the filter's lag does not bias the fit; it restarts from
+//! the raw rows whenever the set of rows changes (contact made or lost). Recursive least
+//! squares with exponential forgetting, one scalar row at a time (no matrix inverse), with
+//! the covariance trace bounded so forgetting cannot blow it up when the motion stops
+//! exciting it.
 
 use nalgebra::{Matrix4, RealField, SMatrix, Vector2, Vector3, Vector4};
 
@@ -70,10 +83,14 @@ pub struct RlsSample<T: RealField + Copy> {
 pub struct RlsEstimator<T: RealField + Copy> {
     theta: Vector4<T>,
     cov: Matrix4<T>,
-    prev_twist: Option<Vector3<T>>,
+    /// The previous sample: the other end of the differencing interval.
+    prev: Option<RlsSample<T>>,
+    /// Filtered rows: the three world rows in free space, or the tangential and moment rows
+    /// (third row unused) in contact.
     h_filt: SMatrix<T, 3, 4>,
     y_filt: Vector3<T>,
-    filter_primed: bool,
+    /// Which row set the filter holds (`Some(true)`: contact rows), `None` before the first.
+    filter_mode: Option<bool>,
 }
 
 impl<T: RealField + Copy> RlsEstimator<T> {
@@ -91,10 +108,10 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         Self {
             theta,
             cov: Matrix4::identity() * cfg.initial_covariance,
-            prev_twist: None,
+            prev: None,
             h_filt: SMatrix::zeros(),
             y_filt: Vector3::zeros(),
-            filter_primed: false,
+            filter_mode: None,
         }
     }
 
@@ -129,52 +146,64 @@ impl<T: RealField + Copy> RlsEstimator<T> {
     /// The state after one sample, without mutating `self` (the caller commits it).
     pub fn updated(&self, cfg: &RlsConfig<T>, s: &RlsSample<T>, gravity: T, dt: T) -> Self {
         let mut next = *self;
-        let twist = s.xd_t;
-        let Some(prev) = self.prev_twist else {
-            next.prev_twist = Some(twist);
+        next.prev = Some(*s);
+        let Some(p) = self.prev else {
             return next;
         };
-        next.prev_twist = Some(twist);
-        let acc = (twist - prev) / dt;
-        let omega = twist.z;
+        let half = T::from_subset(&0.5);
+        // Everything at the middle of the interval [t − dt, t].
+        let acc = (s.xd_t - p.xd_t) / dt;
+        let omega = (s.xd_t.z + p.xd_t.z) * half;
         let alpha = acc.z;
+        let theta = s.x_t.z - wrap(s.x_t.z - p.x_t.z) * half;
         let a = Vector2::new(acc.x, acc.y + gravity); // a_P − g⃗
-        let r = rot2(s.x_t.z);
-        let p_t = Vector2::new(s.x_t.x, s.x_t.y);
-        // Force rows: [a, (αS − ω²I) R, 0].
         let z = T::zero();
         let w2 = omega * omega;
-        // (αS − ω²I)·R with R = R(θ) = [[c, −s], [s, c]], expanded.
-        let (sn, cs) = s.x_t.z.sin_cos();
+        // Force rows: [a, (αS − ω²I) R, 0], with R = R(θ) = [[c, −s], [s, c]] expanded.
+        let (sn, cs) = theta.sin_cos();
         let b00 = -w2 * cs - alpha * sn;
         let b01 = w2 * sn - alpha * cs;
         let b10 = alpha * cs - w2 * sn;
         let b11 = -alpha * sn - w2 * cs;
         // Moment row: [0, (Rᵀ(a_y, −a_x))ᵀ, α].
-        let mrow = r.transpose() * Vector2::new(a.y, -a.x);
+        let mrow = rot2(theta).transpose() * Vector2::new(a.y, -a.x);
         #[rustfmt::skip]
         let h = SMatrix::<T, 3, 4>::new(
             a.x, b00, b01, z,
             a.y, b10, b11, z,
             z, mrow.x, mrow.y, alpha,
         );
-        let [f1, f2] = s.f_e;
-        let r1 = s.p_e[0] - p_t;
-        let r2 = s.p_e[1] - p_t;
-        let moment = f1.z
-            + f2.z
-            + cross2(&r1, &Vector2::new(f1.x, f1.y))
-            + cross2(&r2, &Vector2::new(f2.x, f2.y));
-        let y = Vector3::new(f1.x + f2.x, f1.y + f2.y, moment);
-        // Same first-order low-pass on both sides.
-        if next.filter_primed {
+        let (yp, yc) = (measured(&p), measured(s));
+        let moment = (yp.z + yc.z) * half;
+        let contact = s.normal.is_some();
+        let (rows, ys) = match s.normal {
+            Some(n) => {
+                // Each sample's force on its own tangent: the normal force cancels exactly.
+                let tc = perp(&n);
+                let tp = p.normal.map_or(tc, |np| perp(&np));
+                let y_t =
+                    (tp.dot(&Vector2::new(yp.x, yp.y)) + tc.dot(&Vector2::new(yc.x, yc.y))) * half;
+                let tm = (tp + tc) * half;
+                let h_t = h.row(0) * tm.x + h.row(1) * tm.y;
+                let mut rows = SMatrix::<T, 3, 4>::zeros();
+                rows.set_row(0, &h_t);
+                rows.set_row(1, &h.row(2));
+                (rows, Vector3::new(y_t, moment, z))
+            }
+            None => (
+                h,
+                Vector3::new((yp.x + yc.x) * half, (yp.y + yc.y) * half, moment),
+            ),
+        };
+        // Same first-order low-pass on both sides, restarted when the row set changes.
+        if next.filter_mode == Some(contact) {
             let k = dt / (cfg.filter_tau_s + dt);
-            next.h_filt += (h - next.h_filt) * k;
-            next.y_filt += (y - next.y_filt) * k;
+            next.h_filt += (rows - next.h_filt) * k;
+            next.y_filt += (ys - next.y_filt) * k;
         } else {
-            next.h_filt = h;
-            next.y_filt = y;
-            next.filter_primed = true;
+            next.h_filt = rows;
+            next.y_filt = ys;
+            next.filter_mode = Some(contact);
         }
         let hf = next.h_filt;
         let yf = next.y_filt;
@@ -182,19 +211,10 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         if next.cov.trace() > cfg.max_covariance_trace {
             forget = T::one();
         }
-        match s.normal {
-            Some(n) => {
-                let t = perp(&n);
-                let h_t = hf.row(0).transpose() * t.x + hf.row(1).transpose() * t.y;
-                let y_t = yf.x * t.x + yf.y * t.y;
-                next.rls_row(&h_t, y_t, forget);
-                next.rls_row(&hf.row(2).transpose(), yf.z, T::one());
-            }
-            None => {
-                next.rls_row(&hf.row(0).transpose(), yf.x, forget);
-                next.rls_row(&hf.row(1).transpose(), yf.y, T::one());
-                next.rls_row(&hf.row(2).transpose(), yf.z, T::one());
-            }
+        next.rls_row(&hf.row(0).transpose(), yf.x, forget);
+        next.rls_row(&hf.row(1).transpose(), yf.y, T::one());
+        if !contact {
+            next.rls_row(&hf.row(2).transpose(), yf.z, T::one());
         }
         next
     }
@@ -217,4 +237,28 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             self.cov = cov;
         }
     }
+}
+
+/// The measured side of one sample: `(f₁ + f₂, τ₁ + τ₂ + r₁×f₁ + r₂×f₂)`, with `r_i` the
+/// tip→grasp vectors (N, N, N·m).
+fn measured<T: RealField + Copy>(s: &RlsSample<T>) -> Vector3<T> {
+    let [f1, f2] = s.f_e;
+    let p_t = Vector2::new(s.x_t.x, s.x_t.y);
+    let moment = f1.z
+        + f2.z
+        + cross2(&(s.p_e[0] - p_t), &Vector2::new(f1.x, f1.y))
+        + cross2(&(s.p_e[1] - p_t), &Vector2::new(f2.x, f2.y));
+    Vector3::new(f1.x + f2.x, f1.y + f2.y, moment)
+}
+
+/// Wraps an angle to `(−π, π]` (vision headings may be wrapped between samples).
+fn wrap<T: RealField + Copy>(a: T) -> T {
+    let two_pi = T::two_pi();
+    let mut x = a % two_pi;
+    if x > T::pi() {
+        x -= two_pi;
+    } else if x <= -T::pi() {
+        x += two_pi;
+    }
+    x
 }

@@ -1,0 +1,804 @@
+//! The physics plant: two 3R planar arms in the vertical plane holding one rigid tool whose tip
+//! touches a known environment through a penalty contact (`ahpf-planar.md` §1), simulated with
+//! rapier2d-f64.
+//!
+//! # Layout (why "C")
+//! Arm 1 and the object form one reduced-coordinate multibody (fixed root at the base, three
+//! revolute links, the object welded to link 3 by a multibody *fixed* joint); arm 2 is a second
+//! multibody; a single impulse fixed joint between the object and arm 2's link 3 closes the
+//! loop. This is layout C of `simulator-rapier.md`: layout B (free object, two impulse grasps
+//! on multibody links) silently ignores the object's angular inertia in rapier 0.36.1, and
+//! layout A (all impulse joints) reports Gram–Schmidt-orthogonalised multipliers that are not
+//! the wrench. Here the only loop multiplier is a generic (multibody) joint, whose impulses are
+//! the true constraint impulses.
+//!
+//! # Wrist wrenches
+//! * Arm 2: the loop joint's last-substep impulse divided by the substep length and rotated
+//!   from the joint's frame 1 (on the object, body 1) to world; with body 1 = the object this
+//!   is the wrench on the object (sign checked by the static tests). It acts at the grasp-2
+//!   anchor.
+//! * Arm 1: the weld is internal to the multibody, so it has no multiplier. It is recovered
+//!   from the object's Newton–Euler balance over the same (last) substep:
+//!   `f₁ = m_o (Δv/h − g⃗) − f₂ − F_t`, `τ₁ = I_o Δω/h − τ₂ − r₁×f₁ − r₂×f₂ − r_t×F_t`, with
+//!   `Δv, Δω` the object's COM velocity change over the substep and `r` the world vectors from
+//!   the COM to the grasp points and the tip. The integrator's discrete momentum balance of the
+//!   object body over one substep is exactly this sum, so the recovered `f₁` is consistent with
+//!   what the solver did; its error is `O(h)` in the object's jerk (zero at rest). The static
+//!   tests in `tests/plant_static.rs` check both wrenches against an independent closed-chain
+//!   statics computation.
+//!
+//! # Stepping
+//! A control period `dt_s` is split into `substeps` pipeline steps of `h = dt_s/substeps`
+//! (one rapier solver iteration each), so the penalty contact force is re-evaluated every
+//! substep (explicitly, from the pose at the start of the substep), while the joint torques
+//! are held over the whole period. Joint torques are applied as equal and opposite body
+//! torques on the two bodies of each joint. Sleeping, CCD and rapier's own contacts are off
+//! (no colliders exist; mass properties are given directly); multibody joint damping is zeroed.
+
+use rapier2d_f64::prelude::*;
+
+/// Errors of the plant.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SimError {
+    /// A configuration value is out of range or inconsistent; the text says which.
+    InvalidConfig(String),
+    /// An input (torque command) is NaN or infinite; the text says which.
+    NonFiniteInput(String),
+    /// The simulated state became non-finite or the closed chain tore apart.
+    Diverged(String),
+    /// rapier did not build the structure we asked for (internal error).
+    Internal(String),
+}
+
+impl core::fmt::Display for SimError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            SimError::InvalidConfig(s) => write!(f, "invalid plant configuration: {s}"),
+            SimError::NonFiniteInput(s) => write!(f, "non-finite input: {s}"),
+            SimError::Diverged(s) => write!(f, "simulation diverged: {s}"),
+            SimError::Internal(s) => write!(f, "internal simulator error: {s}"),
+        }
+    }
+}
+
+impl std::error::Error for SimError {}
+
+/// The environment the tool tip can touch (known to the controller, assumption 3).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Environment {
+    /// Free space: no contact force.
+    None,
+    /// A half-plane `{p : n·(p − point) < 0}`; `normal` is the unit normal pointing out of the
+    /// environment (m, dimensionless).
+    Flat {
+        /// A point on the surface, world, m.
+        point: [f64; 2],
+        /// Unit outward normal (out of the environment), world.
+        normal: [f64; 2],
+    },
+    /// A solid disc; the outward normal at `p` is `(p − centre)/|p − centre|`.
+    Disc {
+        /// Centre, world, m.
+        centre: [f64; 2],
+        /// Radius, m.
+        radius: f64,
+    },
+}
+
+/// `y₀ = 0.81·√3 − 0.505`, the tip height at t = 0 (m).
+pub fn y0() -> f64 {
+    0.81 * 3f64.sqrt() - 0.505
+}
+
+impl Environment {
+    /// Scenario S2's sloped ceiling: point `(0, y₀ + 0.03)`, normal `−(0.5, 1)/√1.25`.
+    pub fn s2_flat() -> Self {
+        let s = 1.25f64.sqrt();
+        Environment::Flat {
+            point: [0.0, y0() + 0.03],
+            normal: [-0.5 / s, -1.0 / s],
+        }
+    }
+
+    /// Scenario S3's disc: centre `(0, y₀ + 0.43)`, radius 0.4 m.
+    pub fn s3_disc() -> Self {
+        Environment::Disc {
+            centre: [0.0, y0() + 0.43],
+            radius: 0.4,
+        }
+    }
+
+    /// Penetration `d` (m, ≤ 0 outside the environment) and outward unit normal `n` at `p`.
+    ///
+    /// For [`Environment::None`] returns `(−∞, [0, 0])`. At the exact centre of a disc the
+    /// normal is undefined; `(0, −1)` is returned there.
+    pub fn penetration(&self, p: [f64; 2]) -> (f64, [f64; 2]) {
+        match *self {
+            Environment::None => (f64::NEG_INFINITY, [0.0, 0.0]),
+            Environment::Flat { point, normal } => {
+                let d = -(normal[0] * (p[0] - point[0]) + normal[1] * (p[1] - point[1]));
+                (d, normal)
+            }
+            Environment::Disc { centre, radius } => {
+                let dx = p[0] - centre[0];
+                let dy = p[1] - centre[1];
+                let r = (dx * dx + dy * dy).sqrt();
+                if r > 0.0 {
+                    (radius - r, [dx / r, dy / r])
+                } else {
+                    (radius, [0.0, -1.0])
+                }
+            }
+        }
+    }
+
+    fn validate(&self) -> Result<(), SimError> {
+        match *self {
+            Environment::None => Ok(()),
+            Environment::Flat { point, normal } => {
+                let all = [point[0], point[1], normal[0], normal[1]];
+                if all.iter().any(|v| !v.is_finite()) {
+                    return Err(SimError::InvalidConfig(
+                        "flat environment: non-finite".into(),
+                    ));
+                }
+                let nn = (normal[0] * normal[0] + normal[1] * normal[1]).sqrt();
+                if (nn - 1.0).abs() > 1e-9 {
+                    return Err(SimError::InvalidConfig(format!(
+                        "flat environment: normal must be unit, |n| = {nn}"
+                    )));
+                }
+                Ok(())
+            }
+            Environment::Disc { centre, radius } => {
+                if !(centre[0].is_finite() && centre[1].is_finite() && radius.is_finite())
+                    || radius <= 0.0
+                {
+                    return Err(SimError::InvalidConfig(
+                        "disc environment: centre must be finite, radius finite and > 0".into(),
+                    ));
+                }
+                Ok(())
+            }
+        }
+    }
+}
+
+/// Every physical quantity of `ahpf-planar.md` §1 (SI units, world frame, gravity along −y).
+/// Both arms are identical.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SystemParams {
+    /// Link lengths `l₁, l₂, l₃`, m.
+    pub link_lengths_m: [f64; 3],
+    /// Link masses, kg.
+    pub link_masses_kg: [f64; 3],
+    /// Distance from each link's proximal joint to its COM along the link, m.
+    pub link_com_m: [f64; 3],
+    /// Link inertias about their COM, kg·m².
+    pub link_inertias_kgm2: [f64; 3],
+    /// Base positions of arm 1 and arm 2, world, m.
+    pub base_pos_m: [[f64; 2]; 2],
+    /// Base angles `β₁, β₂`, rad.
+    pub base_angle_rad: [f64; 2],
+    /// Initial joint angles, arm 1 then arm 2, rad. The plant starts at rest there.
+    pub q0_rad: [f64; 6],
+    /// Object mass `m_o`, kg.
+    pub object_mass_kg: f64,
+    /// Object inertia about its COM `I_o`, kg·m².
+    pub object_inertia_kgm2: f64,
+    /// COM → grasp 1 and COM → grasp 2 in the object frame (object angle 0 at t = 0), m.
+    /// Grasp 1 fixes the object on arm 1; grasp 2 must agree with the forward kinematics of
+    /// arm 2 at `q0` to within 1 mm (the weld is made where arm 2's end-effector actually is).
+    pub grasp_m: [[f64; 2]; 2],
+    /// COM → tool tip in the object frame, m.
+    pub tip_m: [f64; 2],
+    /// Penalty contact stiffness `K_t`, N/m.
+    pub contact_stiffness_n_per_m: f64,
+    /// Gravity magnitude `g` (acting along −y), m/s².
+    pub gravity_mps2: f64,
+}
+
+impl Default for SystemParams {
+    /// The design note's values. Arm 1's base x is `0.15 − 0.2 + 0.505·√3/2 = 0.3873427` m
+    /// (the note's 0.38734 rounded): with the rounded value the two end-effectors at `q0` would
+    /// be 0.2999946 m apart instead of the grasp spacing 0.30 m, a 5.4 µm loop mismatch.
+    /// With the exact value EE1 = (0.150, 0.598910, 150°), EE2 its mirror, COM (0.030, 0.680000),
+    /// tip (0, 0.897960) (the note's y₀ = 0.897961: the tip vector is rounded to 10 µm).
+    fn default() -> Self {
+        let bx = 0.15 - 0.2 + 0.505 * 3f64.sqrt() / 2.0;
+        let l = [0.400, 0.285, 0.220];
+        let m = [2.0, 1.5, 1.0];
+        let third = core::f64::consts::FRAC_PI_3;
+        let half = core::f64::consts::FRAC_PI_2;
+        SystemParams {
+            link_lengths_m: l,
+            link_masses_kg: m,
+            link_com_m: [l[0] / 2.0, l[1] / 2.0, l[2] / 2.0],
+            link_inertias_kgm2: [
+                m[0] * l[0] * l[0] / 12.0,
+                m[1] * l[1] * l[1] / 12.0,
+                m[2] * l[2] * l[2] / 12.0,
+            ],
+            base_pos_m: [[bx, 0.0], [-bx, 0.0]],
+            base_angle_rad: [0.0, core::f64::consts::PI],
+            q0_rad: [third, half, 0.0, -third, -half, 0.0],
+            object_mass_kg: 1.0,
+            object_inertia_kgm2: 0.02,
+            grasp_m: [[0.120, -0.08109], [-0.180, -0.08109]],
+            tip_m: [-0.030, 0.21796],
+            contact_stiffness_n_per_m: 30000.0,
+            gravity_mps2: 9.81,
+        }
+    }
+}
+
+impl SystemParams {
+    /// Absolute link angles `φ_ij = β_i + Σ_{k≤j} q_ik` of arm `arm` (0 or 1), rad.
+    pub fn link_angles(&self, arm: usize, q: &[f64; 3]) -> [f64; 3] {
+        let b = self.base_angle_rad[arm];
+        [b + q[0], b + q[0] + q[1], b + q[0] + q[1] + q[2]]
+    }
+
+    /// Forward kinematics of arm `arm` (0 or 1): end-effector (grasp) pose `(x m, y m, θ rad)`.
+    pub fn arm_fk(&self, arm: usize, q: &[f64; 3]) -> [f64; 3] {
+        let phi = self.link_angles(arm, q);
+        let l = self.link_lengths_m;
+        let mut p = self.base_pos_m[arm];
+        for j in 0..3 {
+            p[0] += l[j] * phi[j].cos();
+            p[1] += l[j] * phi[j].sin();
+        }
+        [p[0], p[1], phi[2]]
+    }
+
+    /// Arm Jacobian `J_i` (3×3, row-major), `ẋ_e = J_i q̇_i`, `ahpf-planar.md` §2.
+    pub fn arm_jacobian(&self, arm: usize, q: &[f64; 3]) -> [[f64; 3]; 3] {
+        let phi = self.link_angles(arm, q);
+        let l = self.link_lengths_m;
+        let mut rx = [0.0; 3];
+        let mut ry = [0.0; 3];
+        for j in 0..3 {
+            // Link j moves the end-effector for every joint k <= j.
+            let (s, c) = (l[j] * phi[j].sin(), l[j] * phi[j].cos());
+            for (a, b) in rx.iter_mut().zip(ry.iter_mut()).take(j + 1) {
+                *a -= s;
+                *b += c;
+            }
+        }
+        [rx, ry, [1.0, 1.0, 1.0]]
+    }
+
+    /// Pose of the object at `q0`: (COM x m, COM y m, angle rad = 0), from arm 1's forward
+    /// kinematics and grasp 1.
+    pub fn initial_object_com(&self) -> [f64; 2] {
+        let q: [f64; 3] = [self.q0_rad[0], self.q0_rad[1], self.q0_rad[2]];
+        let e = self.arm_fk(0, &q);
+        [e[0] - self.grasp_m[0][0], e[1] - self.grasp_m[0][1]]
+    }
+
+    fn validate(&self) -> Result<(), SimError> {
+        let mut all: Vec<f64> = Vec::new();
+        all.extend_from_slice(&self.link_lengths_m);
+        all.extend_from_slice(&self.link_masses_kg);
+        all.extend_from_slice(&self.link_com_m);
+        all.extend_from_slice(&self.link_inertias_kgm2);
+        all.extend(self.base_pos_m.iter().flatten());
+        all.extend_from_slice(&self.base_angle_rad);
+        all.extend_from_slice(&self.q0_rad);
+        all.extend(self.grasp_m.iter().flatten());
+        all.extend_from_slice(&self.tip_m);
+        all.extend_from_slice(&[
+            self.object_mass_kg,
+            self.object_inertia_kgm2,
+            self.contact_stiffness_n_per_m,
+            self.gravity_mps2,
+        ]);
+        if all.iter().any(|v| !v.is_finite()) {
+            return Err(SimError::InvalidConfig(
+                "a system parameter is not finite".into(),
+            ));
+        }
+        let extra = [self.object_mass_kg, self.object_inertia_kgm2];
+        let mut pos = self
+            .link_lengths_m
+            .iter()
+            .chain(&self.link_masses_kg)
+            .chain(&self.link_inertias_kgm2)
+            .chain(&extra);
+        if pos.any(|v| *v <= 0.0) {
+            return Err(SimError::InvalidConfig(
+                "link lengths, masses, inertias and the object's mass and inertia must be > 0"
+                    .into(),
+            ));
+        }
+        if self.contact_stiffness_n_per_m < 0.0 || self.gravity_mps2 < 0.0 {
+            return Err(SimError::InvalidConfig(
+                "contact stiffness and gravity must be >= 0".into(),
+            ));
+        }
+        let q2 = [self.q0_rad[3], self.q0_rad[4], self.q0_rad[5]];
+        let e2 = self.arm_fk(1, &q2);
+        let c = self.initial_object_com();
+        let r2 = [e2[0] - c[0], e2[1] - c[1]];
+        let err =
+            ((r2[0] - self.grasp_m[1][0]).powi(2) + (r2[1] - self.grasp_m[1][1]).powi(2)).sqrt();
+        if err > 1e-3 {
+            return Err(SimError::InvalidConfig(format!(
+                "grasp 2 is {err:.3e} m away from arm 2's end-effector at q0 (limit 1 mm)"
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Plant configuration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlantConfig {
+    /// The physical system.
+    pub params: SystemParams,
+    /// The environment the tip may touch.
+    pub environment: Environment,
+    /// Control period: one [`Plant::step`] advances this much, s (default 1e-3).
+    pub dt_s: f64,
+    /// rapier pipeline steps per control period (default 4). The integrator is first order in
+    /// the substep length `h = dt_s/substeps`. Measured on this system over 3 s of PD-driven
+    /// motion against a 64-substep run (1 ms period): joint error 1.1e-4 / 5.5e-5 / 2.7e-5 /
+    /// 1.3e-5 rad at 1 / 2 / 4 / 8 substeps, for about 5.5 / 11 / 21 / 43 µs per step. At 4
+    /// the discretisation error is well under anything a controller test resolves and a 10 s
+    /// run costs ~0.2 s; the penalty contact (K_t = 30 kN/m on ~1 kg, period ~36 ms) is
+    /// re-evaluated every 0.25 ms.
+    pub substeps: usize,
+    /// rapier PGS iterations per substep (`num_internal_pgs_iterations`, default 8). The loop
+    /// joint's three coupled rows converge with the iterations: with 4 substeps the sampled
+    /// wrist wrench jitter was 0.42 / 0.047 / 0.011 N at 2 / 4 / 8 iterations and the loop
+    /// violation 5e-7 / 1e-7 / 1e-8 m, at almost no cost (the multibodies dominate).
+    pub solver_iterations: usize,
+}
+
+impl Default for PlantConfig {
+    fn default() -> Self {
+        PlantConfig {
+            params: SystemParams::default(),
+            environment: Environment::None,
+            dt_s: 1e-3,
+            substeps: 4,
+            solver_iterations: 8,
+        }
+    }
+}
+
+/// The exact (noise-free) state of the plant after a step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlantState {
+    /// Time, s.
+    pub t_s: f64,
+    /// Joint angles, arm 1 then arm 2, rad.
+    pub q: [f64; 6],
+    /// Joint rates, rad/s.
+    pub qd: [f64; 6],
+    /// End-effector (grasp) poses `(x m, y m, θ rad)`, world; θ is the last link's absolute
+    /// angle `β + Σq` (continuous, not wrapped).
+    pub x_e: [[f64; 3]; 2],
+    /// End-effector twists `(ẋ m/s, ẏ m/s, θ̇ rad/s)`, world.
+    pub xd_e: [[f64; 3]; 2],
+    /// Tool tip pose `(x m, y m, θ rad)`, θ the object angle (0 at t = 0).
+    pub x_t: [f64; 3],
+    /// Tool tip twist `(m/s, m/s, rad/s)`.
+    pub xd_t: [f64; 3],
+    /// Wrist wrench `(f_x N, f_y N, τ_z N·m)` that end-effector `i` exerts on the object, world
+    /// axes, at the grasp point; from the last substep.
+    pub f_e: [[f64; 3]; 2],
+    /// True object COM, world, m.
+    pub com: [f64; 2],
+    /// True object angle, rad (0 at t = 0).
+    pub object_angle: f64,
+    /// True penalty force on the tip `K_t·max(d, 0)·n` applied over the last substep, N.
+    pub contact_force: [f64; 2],
+    /// Tip penetration `d` at the end of the step, m (≤ 0 outside; −∞ without environment).
+    pub penetration_m: f64,
+    /// Closed-chain position mismatch at the loop-closing joint (grasp 2), m.
+    pub chain_violation_m: f64,
+    /// Closed-chain angle mismatch at the loop-closing joint, rad.
+    pub chain_violation_rad: f64,
+}
+
+struct ArmHandles {
+    links: [RigidBodyHandle; 3],
+    joints: [MultibodyJointHandle; 3],
+}
+
+/// The simulated plant. Deterministic: the same config and torque sequence give bit-identical
+/// states.
+pub struct Plant {
+    cfg: PlantConfig,
+    world: PhysicsWorld,
+    arms: [ArmHandles; 2],
+    object: RigidBodyHandle,
+    loop_joint: ImpulseJointHandle,
+    /// Object-frame offset of the weld on arm 1's link 3 (grasp 1 in the object frame) and the
+    /// weld angle; grasp 2 anchor as built.
+    grasp_local: [[f64; 2]; 2],
+    /// φ₁₃(0): object angle = φ₁₃ − this.
+    weld_angle1: f64,
+    steps: u64,
+    f_e: [[f64; 3]; 2],
+    contact_force: [f64; 2],
+}
+
+fn v2(a: [f64; 2]) -> Vector {
+    Vector::new(a[0], a[1])
+}
+
+fn cross(a: Vector, b: Vector) -> f64 {
+    a.x * b.y - a.y * b.x
+}
+
+impl Plant {
+    /// Builds the plant at the initial pose `params.q0_rad`, at rest.
+    ///
+    /// # Errors
+    /// [`SimError::InvalidConfig`] for a non-finite or out-of-range parameter, a non-unit flat
+    /// normal, `dt_s ∉ (0, 0.1]`, `substeps ∉ [1, 1000]`, or a grasp 2 inconsistent with the
+    /// initial kinematics.
+    pub fn new(cfg: PlantConfig) -> Result<Plant, SimError> {
+        cfg.params.validate()?;
+        cfg.environment.validate()?;
+        if !(cfg.dt_s.is_finite() && cfg.dt_s > 0.0 && cfg.dt_s <= 0.1) {
+            return Err(SimError::InvalidConfig(format!(
+                "dt_s must be in (0, 0.1] s, got {}",
+                cfg.dt_s
+            )));
+        }
+        if cfg.substeps == 0 || cfg.substeps > 1000 {
+            return Err(SimError::InvalidConfig(format!(
+                "substeps must be in [1, 1000], got {}",
+                cfg.substeps
+            )));
+        }
+        if cfg.solver_iterations == 0 || cfg.solver_iterations > 100 {
+            return Err(SimError::InvalidConfig(format!(
+                "solver_iterations must be in [1, 100], got {}",
+                cfg.solver_iterations
+            )));
+        }
+        let p = &cfg.params;
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::new(0.0, -p.gravity_mps2);
+        let ip = &mut world.integration_parameters;
+        ip.dt = cfg.dt_s / cfg.substeps as f64;
+        ip.num_solver_iterations = 1;
+        ip.num_internal_pgs_iterations = cfg.solver_iterations;
+        ip.max_ccd_substeps = 0;
+        ip.normalized_max_linear_velocity = f64::MAX;
+
+        let l = p.link_lengths_m;
+        let mut arm_handles = Vec::with_capacity(2);
+        for arm in 0..2 {
+            let q = [
+                p.q0_rad[3 * arm],
+                p.q0_rad[3 * arm + 1],
+                p.q0_rad[3 * arm + 2],
+            ];
+            let phi = p.link_angles(arm, &q);
+            let base = v2(p.base_pos_m[arm]);
+            let ground = world.bodies.insert(
+                RigidBodyBuilder::fixed()
+                    .pose(Pose::new(base, p.base_angle_rad[arm]))
+                    .can_sleep(false),
+            );
+            let mut parent = ground;
+            let mut joint_pos = base;
+            let mut links = [ground; 3];
+            let mut joints = Vec::with_capacity(3);
+            for j in 0..3 {
+                let body = world.bodies.insert(
+                    RigidBodyBuilder::dynamic()
+                        .pose(Pose::new(joint_pos, phi[j]))
+                        .additional_mass_properties(MassProperties::new(
+                            Vector::new(p.link_com_m[j], 0.0),
+                            p.link_masses_kg[j],
+                            p.link_inertias_kgm2[j],
+                        ))
+                        .can_sleep(false)
+                        .ccd_enabled(false),
+                );
+                let anchor1 = if j == 0 {
+                    Vector::ZERO
+                } else {
+                    Vector::new(l[j - 1], 0.0)
+                };
+                let joint = RevoluteJointBuilder::new()
+                    .local_anchor1(anchor1)
+                    .local_anchor2(Vector::ZERO)
+                    .contacts_enabled(false);
+                let h = world
+                    .multibody_joints
+                    .insert(parent, body, joint, true)
+                    .ok_or_else(|| SimError::Internal("multibody revolute insert".into()))?;
+                joints.push(h);
+                links[j] = body;
+                parent = body;
+                joint_pos += Vector::new(l[j] * phi[j].cos(), l[j] * phi[j].sin());
+            }
+            arm_handles.push(ArmHandles {
+                links,
+                joints: [joints[0], joints[1], joints[2]],
+            });
+        }
+        let arms: [ArmHandles; 2] = match <[ArmHandles; 2]>::try_from(arm_handles) {
+            Ok(a) => a,
+            Err(_) => return Err(SimError::Internal("arm handles".into())),
+        };
+
+        // The object: body frame at its COM, angle 0 at t = 0.
+        let com0 = p.initial_object_com();
+        let object = world.bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .pose(Pose::new(v2(com0), 0.0))
+                .additional_mass_properties(MassProperties::new(
+                    Vector::ZERO,
+                    p.object_mass_kg,
+                    p.object_inertia_kgm2,
+                ))
+                .can_sleep(false)
+                .ccd_enabled(false),
+        );
+        let q1 = [p.q0_rad[0], p.q0_rad[1], p.q0_rad[2]];
+        let q2 = [p.q0_rad[3], p.q0_rad[4], p.q0_rad[5]];
+        let e1 = p.arm_fk(0, &q1);
+        let e2 = p.arm_fk(1, &q2);
+        let weld1 = FixedJointBuilder::new()
+            .local_frame1(Pose::new(Vector::new(l[2], 0.0), 0.0))
+            .local_frame2(Pose::new(v2(p.grasp_m[0]), e1[2]))
+            .contacts_enabled(false);
+        world
+            .multibody_joints
+            .insert(arms[0].links[2], object, weld1, true)
+            .ok_or_else(|| SimError::Internal("multibody weld insert".into()))?;
+        // Grasp 2 where arm 2's end-effector actually is at q0 (object angle is 0 there).
+        let r2 = [e2[0] - com0[0], e2[1] - com0[1]];
+        let weld2 = FixedJointBuilder::new()
+            .local_frame1(Pose::new(v2(r2), e2[2]))
+            .local_frame2(Pose::new(Vector::new(l[2], 0.0), 0.0))
+            .contacts_enabled(false);
+        let loop_joint = world
+            .impulse_joints
+            .insert(object, arms[1].links[2], weld2, true);
+
+        // Joint coordinates, zero damping.
+        for arm in &arms {
+            let (mb, _) = world
+                .multibody_joints
+                .get_mut(arm.joints[0])
+                .ok_or_else(|| SimError::Internal("multibody lookup".into()))?;
+            mb.forward_kinematics(&world.bodies, true);
+            mb.damping_mut().fill(0.0);
+        }
+        for (a, arm) in arms.iter().enumerate() {
+            let mut ids = [0usize; 3];
+            for (j, h) in arm.joints.iter().enumerate() {
+                let (mb, link_id) = world
+                    .multibody_joints
+                    .get(*h)
+                    .ok_or_else(|| SimError::Internal("multibody lookup".into()))?;
+                ids[j] = mb
+                    .link(link_id)
+                    .ok_or_else(|| SimError::Internal("multibody link".into()))?
+                    .assembly_id();
+            }
+            let (mb, _) = world
+                .multibody_joints
+                .get_mut(arm.joints[0])
+                .ok_or_else(|| SimError::Internal("multibody lookup".into()))?;
+            if mb.ndofs() != 3 {
+                return Err(SimError::Internal(format!(
+                    "arm {a} multibody has {} dofs, expected 3",
+                    mb.ndofs()
+                )));
+            }
+            let mut disp = vec![0.0; mb.ndofs()];
+            for j in 0..3 {
+                disp[ids[j]] = p.q0_rad[3 * a + j];
+            }
+            mb.apply_displacements(&disp);
+            mb.forward_kinematics(&world.bodies, true);
+            mb.update_rigid_bodies(&mut world.bodies, true);
+        }
+
+        let plant = Plant {
+            grasp_local: [p.grasp_m[0], r2],
+            weld_angle1: e1[2],
+            cfg,
+            world,
+            arms,
+            object,
+            loop_joint,
+            steps: 0,
+            f_e: [[0.0; 3]; 2],
+            contact_force: [0.0; 2],
+        };
+        Ok(plant)
+    }
+
+    /// The configuration the plant was built with.
+    pub fn config(&self) -> &PlantConfig {
+        &self.cfg
+    }
+
+    /// Simulated time, s (`steps · dt_s`).
+    pub fn time_s(&self) -> f64 {
+        self.steps as f64 * self.cfg.dt_s
+    }
+
+    /// Replaces the environment (e.g. a surface that retracts, for contact-loss tests).
+    /// An invalid environment (non-unit normal, non-positive radius) is ignored and
+    /// [`Environment::None`] is used instead.
+    pub fn set_environment(&mut self, env: Environment) {
+        self.cfg.environment = if env.validate().is_ok() {
+            env
+        } else {
+            Environment::None
+        };
+    }
+
+    /// Advances one control period `dt_s` with the joint torques `tau` (N·m, arm 1 then arm 2,
+    /// joint 1 first) held constant.
+    ///
+    /// # Errors
+    /// [`SimError::NonFiniteInput`] if any torque is NaN or infinite (the plant is left
+    /// untouched); [`SimError::Diverged`] if the state becomes non-finite.
+    pub fn step(&mut self, tau: &[f64; 6]) -> Result<(), SimError> {
+        if let Some(i) = tau.iter().position(|t| !t.is_finite()) {
+            return Err(SimError::NonFiniteInput(format!("tau[{i}] = {}", tau[i])));
+        }
+        let h = self.world.integration_parameters.dt;
+        let p = &self.cfg.params;
+        let (m_o, i_o) = (p.object_mass_kg, p.object_inertia_kgm2);
+        let g = Vector::new(0.0, -p.gravity_mps2);
+        let k_t = p.contact_stiffness_n_per_m;
+        let tip_local = v2(p.tip_m);
+        for _ in 0..self.cfg.substeps {
+            // Forces for this substep.
+            for arm in 0..2 {
+                for j in 0..3 {
+                    let rb = &mut self.world.bodies[self.arms[arm].links[j]];
+                    rb.reset_forces(false);
+                    rb.reset_torques(false);
+                }
+                for j in 0..3 {
+                    let t = tau[3 * arm + j];
+                    self.world.bodies[self.arms[arm].links[j]].add_torque(t, false);
+                    if j > 0 {
+                        self.world.bodies[self.arms[arm].links[j - 1]].add_torque(-t, false);
+                    }
+                }
+            }
+            let obj = &mut self.world.bodies[self.object];
+            obj.reset_forces(false);
+            obj.reset_torques(false);
+            let tip = obj.position().transform_point(tip_local);
+            let (d, n) = self.cfg.environment.penetration([tip.x, tip.y]);
+            let lam = if d > 0.0 { k_t * d } else { 0.0 };
+            let f_t = Vector::new(lam * n[0], lam * n[1]);
+            if lam > 0.0 {
+                obj.add_force_at_point(f_t, tip, false);
+            }
+            let v0 = obj.linvel();
+            let w0 = obj.angvel();
+
+            self.world.step();
+
+            // Wrist wrenches over this substep.
+            let obj = &self.world.bodies[self.object];
+            let com = obj.center_of_mass();
+            let a = (obj.linvel() - v0) / h;
+            let alpha = (obj.angvel() - w0) / h;
+            let joint = self
+                .world
+                .impulse_joints
+                .get(self.loop_joint)
+                .ok_or_else(|| SimError::Internal("loop joint lookup".into()))?;
+            let frame1 = *obj.position() * joint.data.local_frame1;
+            let imp = joint.impulses;
+            let f2 = (frame1.rotation * Vector::new(imp.x, imp.y)) / h;
+            let t2 = imp.z / h;
+            let p2 = frame1.translation;
+            let p1 = obj.position().transform_point(v2(self.grasp_local[0]));
+            let pt = obj.position().transform_point(tip_local);
+            let f1 = m_o * (a - g) - f2 - f_t;
+            let t1 =
+                i_o * alpha - t2 - cross(p1 - com, f1) - cross(p2 - com, f2) - cross(pt - com, f_t);
+            self.f_e = [[f1.x, f1.y, t1], [f2.x, f2.y, t2]];
+            self.contact_force = [f_t.x, f_t.y];
+        }
+        self.steps += 1;
+        let s = self.state();
+        let finite =
+            s.q.iter()
+                .chain(&s.qd)
+                .chain(s.f_e.iter().flatten())
+                .all(|v| v.is_finite());
+        if !finite {
+            return Err(SimError::Diverged(format!(
+                "non-finite state at t = {} s",
+                s.t_s
+            )));
+        }
+        if s.chain_violation_m > 0.05 {
+            return Err(SimError::Diverged(format!(
+                "closed chain torn: {} m at t = {} s",
+                s.chain_violation_m, s.t_s
+            )));
+        }
+        Ok(())
+    }
+
+    /// Exact (noise-free) state after the last step.
+    pub fn state(&self) -> PlantState {
+        let p = &self.cfg.params;
+        let b = &self.world.bodies;
+        let mut q = [0.0; 6];
+        let mut qd = [0.0; 6];
+        for arm in 0..2 {
+            for j in 0..3 {
+                if let Some((mb, link_id)) =
+                    self.world.multibody_joints.get(self.arms[arm].joints[j])
+                    && let Some(link) = mb.link(link_id)
+                {
+                    q[3 * arm + j] = link.joint().coords()[2];
+                    qd[3 * arm + j] = mb
+                        .generalized_velocity()
+                        .get(link.assembly_id())
+                        .copied()
+                        .unwrap_or(f64::NAN);
+                } else {
+                    q[3 * arm + j] = f64::NAN;
+                    qd[3 * arm + j] = f64::NAN;
+                }
+            }
+        }
+        let lee = Vector::new(p.link_lengths_m[2], 0.0);
+        let mut x_e = [[0.0; 3]; 2];
+        let mut xd_e = [[0.0; 3]; 2];
+        for arm in 0..2 {
+            let rb = &b[self.arms[arm].links[2]];
+            let pe = rb.position().transform_point(lee);
+            let ve = rb.velocity_at_point(pe);
+            let th = p.base_angle_rad[arm] + q[3 * arm] + q[3 * arm + 1] + q[3 * arm + 2];
+            x_e[arm] = [pe.x, pe.y, th];
+            xd_e[arm] = [ve.x, ve.y, rb.angvel()];
+        }
+        let obj = &b[self.object];
+        let theta_o = x_e[0][2] - self.weld_angle1;
+        let tip = obj.position().transform_point(v2(p.tip_m));
+        let vt = obj.velocity_at_point(tip);
+        let com = obj.center_of_mass();
+        let (d, _) = self.cfg.environment.penetration([tip.x, tip.y]);
+        let (viol_m, viol_rad) = match self.world.impulse_joints.get(self.loop_joint) {
+            Some(j) => {
+                let f1 = *obj.position() * j.data.local_frame1;
+                let f2 = *b[self.arms[1].links[2]].position() * j.data.local_frame2;
+                let dp = f2.translation - f1.translation;
+                let da = (f1.rotation.inverse() * f2.rotation).angle();
+                (dp.length(), da.abs())
+            }
+            None => (f64::NAN, f64::NAN),
+        };
+        PlantState {
+            t_s: self.time_s(),
+            q,
+            qd,
+            x_e,
+            xd_e,
+            x_t: [tip.x, tip.y, theta_o],
+            xd_t: [vt.x, vt.y, obj.angvel()],
+            f_e: self.f_e,
+            com: [com.x, com.y],
+            object_angle: theta_o,
+            contact_force: self.contact_force,
+            penetration_m: d,
+            chain_violation_m: viol_m,
+            chain_violation_rad: viol_rad,
+        }
+    }
+}

@@ -1,0 +1,464 @@
+//! Closing the loop: plant → sensors → controller → plant, at the control rate, recording a
+//! [`Sample`] per period.
+
+use std::time::Instant;
+
+use ahpf_core::config::{ConfigBuilder, Gains};
+use ahpf_core::grasp::{GraspGeometry, uncontrolled_internal};
+use ahpf_core::{Config, Controller, Measurement, Reference, Scheme, State, StepError};
+use nalgebra::{Vector2, Vector3, Vector6};
+
+use crate::metrics::{self, ExtraMetrics, Metrics};
+use crate::plant::{Environment, Plant, PlantConfig, PlantState, SimError};
+use crate::scenario::{Scenario, ScenarioId};
+use crate::sensors::{SensorConfig, Sensors};
+use crate::trace::{Sample, Trace};
+
+/// Which controller closes the loop.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum ControllerKind {
+    /// The adaptive law.
+    Ahpf,
+    /// The non-adaptive comparison.
+    Chpf,
+}
+
+impl ControllerKind {
+    /// `"ahpf"` or `"chpf"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerKind::Ahpf => "ahpf",
+            ControllerKind::Chpf => "chpf",
+        }
+    }
+
+    /// Parses `ahpf`/`chpf` (any case).
+    pub fn parse(s: &str) -> Option<Self> {
+        match s.to_ascii_lowercase().as_str() {
+            "ahpf" => Some(ControllerKind::Ahpf),
+            "chpf" => Some(ControllerKind::Chpf),
+            _ => None,
+        }
+    }
+
+    /// The core scheme.
+    pub fn scheme(self) -> Scheme {
+        match self {
+            ControllerKind::Ahpf => Scheme::Ahpf,
+            ControllerKind::Chpf => Scheme::Chpf,
+        }
+    }
+}
+
+/// Which gain set the default controller configuration uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+pub enum GainSet {
+    /// The paper's gains (§5).
+    Paper,
+    /// The paper's gains with faster integral force action (see [`Gains::tuned`]).
+    Tuned,
+}
+
+/// The controller configuration the scenarios use by default.
+pub fn default_controller_config(
+    kind: ControllerKind,
+    gains: GainSet,
+) -> Result<Config<f64>, ahpf_core::ConfigError> {
+    let g = match gains {
+        GainSet::Paper => Gains::paper(),
+        GainSet::Tuned => Gains::tuned(),
+    };
+    ConfigBuilder::paper(kind.scheme()).gains(g).build()
+}
+
+/// A surface retraction (contact-loss test): between `t0_s` and `t1_s` the plant's environment
+/// moves `distance_m` away from the tip along its normal; the controller is not told.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Retraction {
+    /// Start, s.
+    pub t0_s: f64,
+    /// End, s.
+    pub t1_s: f64,
+    /// How far, m.
+    pub distance_m: f64,
+}
+
+/// Everything a run needs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunOptions {
+    /// The scenario.
+    pub scenario: Scenario,
+    /// AHPF or CHPF.
+    pub controller: ControllerKind,
+    /// The controller configuration (default: [`default_controller_config`] with the paper's
+    /// gains).
+    pub config: Config<f64>,
+    /// The plant (environment is taken from the scenario).
+    pub plant: PlantConfig,
+    /// Sensor model (default: exact).
+    pub sensors: SensorConfig,
+    /// Optional surface retraction.
+    pub retraction: Option<Retraction>,
+}
+
+impl RunOptions {
+    /// The paper scenario with the given controller, default gains (tuned), exact sensors.
+    pub fn new(id: ScenarioId, controller: ControllerKind) -> Result<Self, RunError> {
+        let config =
+            default_controller_config(controller, GainSet::Tuned).map_err(RunError::Config)?;
+        Ok(Self {
+            scenario: Scenario::paper(id),
+            controller,
+            config,
+            plant: PlantConfig::default(),
+            sensors: SensorConfig::default(),
+            retraction: None,
+        })
+    }
+
+    /// The same with the paper's gains.
+    pub fn with_gains(mut self, gains: GainSet) -> Result<Self, RunError> {
+        self.config =
+            default_controller_config(self.controller, gains).map_err(RunError::Config)?;
+        Ok(self)
+    }
+}
+
+/// Why a run could not start or continue.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RunError {
+    /// The plant failed.
+    Sim(SimError),
+    /// The controller configuration is invalid.
+    Config(ahpf_core::ConfigError),
+}
+
+impl std::fmt::Display for RunError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            RunError::Sim(e) => write!(f, "{e}"),
+            RunError::Config(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for RunError {}
+
+impl From<SimError> for RunError {
+    fn from(e: SimError) -> Self {
+        RunError::Sim(e)
+    }
+}
+
+/// Receives samples while a run goes (e.g. an MCAP writer).
+pub trait SampleSink {
+    /// Called once per control period.
+    fn write(&mut self, sample: &Sample) -> std::io::Result<()>;
+}
+
+/// The result of a whole run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunResult {
+    /// Every sample.
+    pub trace: Trace,
+    /// The metrics.
+    pub metrics: Metrics,
+    /// Metrics outside the JSON line.
+    pub extra: ExtraMetrics,
+    /// If the controller faulted out: when and why (the run stops there).
+    pub fault: Option<(f64, StepError)>,
+}
+
+/// A closed-loop simulation that can be stepped or run to the end.
+pub struct Simulation {
+    opts: RunOptions,
+    plant: Plant,
+    sensors: Sensors,
+    controller: Controller<f64>,
+    state: State<f64>,
+    steps: usize,
+    retracted: bool,
+}
+
+fn v3(a: &[f64; 3]) -> Vector3<f64> {
+    Vector3::new(a[0], a[1], a[2])
+}
+
+fn v6(a: &[f64; 6]) -> Vector6<f64> {
+    Vector6::from_column_slice(a)
+}
+
+fn xy(a: &[f64; 3]) -> Vector2<f64> {
+    Vector2::new(a[0], a[1])
+}
+
+fn shifted(env: Environment, by: f64) -> Environment {
+    match env {
+        Environment::None => Environment::None,
+        // Moving the environment away from the tip: against the outward normal.
+        Environment::Flat { point, normal } => Environment::Flat {
+            point: [point[0] - by * normal[0], point[1] - by * normal[1]],
+            normal,
+        },
+        Environment::Disc { centre, radius } => Environment::Disc {
+            centre,
+            radius: radius - by,
+        },
+    }
+}
+
+impl Simulation {
+    /// Builds the plant, sensors and controller.
+    pub fn new(opts: RunOptions) -> Result<Self, RunError> {
+        let mut pc = opts.plant.clone();
+        pc.environment = opts.scenario.environment();
+        let plant = Plant::new(pc)?;
+        let sensors = Sensors::new(opts.sensors.clone());
+        let controller = Controller::new(opts.config);
+        let state = controller.initial_state();
+        Ok(Self {
+            opts,
+            plant,
+            sensors,
+            controller,
+            state,
+            steps: 0,
+            retracted: false,
+        })
+    }
+
+    /// The options.
+    pub fn options(&self) -> &RunOptions {
+        &self.opts
+    }
+
+    /// The plant's current exact state.
+    pub fn plant_state(&self) -> PlantState {
+        self.plant.state()
+    }
+
+    /// The controller state (estimates, diagnostics).
+    pub fn controller_state(&self) -> &State<f64> {
+        &self.state
+    }
+
+    /// Simulated time, s.
+    pub fn time_s(&self) -> f64 {
+        self.plant.time_s()
+    }
+
+    /// Number of control periods in the scenario.
+    pub fn total_steps(&self) -> usize {
+        (self.opts.scenario.duration_s / self.opts.plant.dt_s).round() as usize
+    }
+
+    /// One control period: read the sensors, run the controller, apply the torque for one
+    /// period. Returns the sample of this period, or the controller's error (the plant is
+    /// then not advanced).
+    pub fn step(&mut self) -> Result<Result<Sample, StepError>, RunError> {
+        let dt = self.opts.plant.dt_s;
+        let t = self.plant.time_s();
+        if let Some(r) = self.opts.retraction {
+            let inside = t >= r.t0_s && t < r.t1_s;
+            if inside != self.retracted {
+                let env = self.opts.scenario.environment();
+                self.plant.set_environment(if inside {
+                    shifted(env, r.distance_m)
+                } else {
+                    env
+                });
+                self.retracted = inside;
+            }
+        }
+        let ps = self.plant.state();
+        let reading = self.sensors.read(t, &ps);
+        let meas = Measurement {
+            q: v6(&reading.q),
+            qd: v6(&reading.qd),
+            x_e: [v3(&reading.x_e[0]), v3(&reading.x_e[1])],
+            xd_e: [v3(&reading.xd_e[0]), v3(&reading.xd_e[1])],
+            x_t: v3(&reading.x_t),
+            xd_t: v3(&reading.xd_t),
+            f_e: [v3(&reading.f_e[0]), v3(&reading.f_e[1])],
+        };
+        let sc = &self.opts.scenario;
+        let d = sc.desired(t);
+        let reference = Reference {
+            x_td: v3(&d.x),
+            xd_td: v3(&d.xd),
+            xdd_td: v3(&d.xdd),
+            lambda_id: sc.lambda_id_n,
+            lambda_td: sc.lambda_td_n,
+            surface: sc.surface(),
+        };
+        let cmd = match self.controller.step(&mut self.state, &meas, &reference, dt) {
+            Ok(c) => c,
+            Err(e) => return Ok(Err(e)),
+        };
+        let tau: [f64; 6] = core::array::from_fn(|i| cmd.tau[i]);
+        let sample = self.sample(&ps, &d, &meas, &tau);
+        self.plant.step(&tau)?;
+        self.steps += 1;
+        Ok(Ok(sample))
+    }
+
+    fn sample(
+        &self,
+        ps: &PlantState,
+        d: &crate::scenario::Desired,
+        meas: &Measurement<f64>,
+        tau: &[f64; 6],
+    ) -> Sample {
+        let sc = &self.opts.scenario;
+        let com = Vector2::new(ps.com[0], ps.com[1]);
+        let (p1, p2, pt) = (xy(&ps.x_e[0]), xy(&ps.x_e[1]), xy(&ps.x_t));
+        let f_true = Vector6::new(
+            ps.f_e[0][0],
+            ps.f_e[0][1],
+            ps.f_e[0][2],
+            ps.f_e[1][0],
+            ps.f_e[1][1],
+            ps.f_e[1][2],
+        );
+        let (lambda_i_true, other) = match GraspGeometry::new(&p1, &p2, &pt, &com) {
+            Some(g) => (
+                g.internal_force(&f_true),
+                uncontrolled_internal(&g, &f_true).norm(),
+            ),
+            None => (f64::NAN, f64::NAN),
+        };
+        let f_meas = Vector6::new(
+            meas.f_e[0].x,
+            meas.f_e[0].y,
+            meas.f_e[0].z,
+            meas.f_e[1].x,
+            meas.f_e[1].y,
+            meas.f_e[1].z,
+        );
+        let lambda_i_meas = ahpf_core::grasp::squeeze_direction(
+            &xy(&[meas.x_e[0].x, meas.x_e[0].y, 0.0]),
+            &xy(&[meas.x_e[1].x, meas.x_e[1].y, 0.0]),
+        )
+        .map_or(f64::NAN, |f| f.dot(&f_meas));
+        let env = self.opts.scenario.environment();
+        let (penetration, normal) = match env {
+            Environment::None => (0.0, [0.0, 0.0]),
+            e => e.penetration([ps.x_t[0], ps.x_t[1]]),
+        };
+        let cf = ps.contact_force;
+        let lambda_t_true = (cf[0] * cf[0] + cf[1] * cf[1]).sqrt();
+        let st = &self.state;
+        let diag = st.diagnostics();
+        let est = st.estimates();
+        let third = 1.0 / 3.0;
+        let centroid = [(p1.x + p2.x + pt.x) * third, (p1.y + p2.y + pt.y) * third];
+        let params = &self.opts.plant.params;
+        let mut joints = [[0.0; 2]; 8];
+        for arm in 0..2 {
+            let base = params.base_pos_m[arm];
+            let q = [ps.q[3 * arm], ps.q[3 * arm + 1], ps.q[3 * arm + 2]];
+            let phi = params.link_angles(arm, &q);
+            let mut p = base;
+            joints[4 * arm] = p;
+            for j in 0..3 {
+                p = [
+                    p[0] + params.link_lengths_m[j] * phi[j].cos(),
+                    p[1] + params.link_lengths_m[j] * phi[j].sin(),
+                ];
+                joints[4 * arm + j + 1] = p;
+            }
+        }
+        let mut theta_d = [0.0; 18];
+        for (k, v) in est.theta_d[0]
+            .iter()
+            .chain(est.theta_d[1].iter())
+            .enumerate()
+        {
+            theta_d[k] = *v;
+        }
+        Sample {
+            t_s: ps.t_s,
+            q: ps.q,
+            qd: ps.qd,
+            tau: *tau,
+            x_t: ps.x_t,
+            x_td: d.x,
+            xd_t: ps.xd_t,
+            xd_td: d.xd,
+            lambda_id: sc.lambda_id_n,
+            lambda_td: if sc.id.has_contact() {
+                sc.lambda_td_n
+            } else {
+                0.0
+            },
+            lambda_i_true,
+            lambda_i_meas,
+            internal_other: other,
+            lambda_t_true,
+            lambda_t_hat: diag.lambda_t_hat,
+            penetration_m: penetration,
+            normal,
+            in_contact: diag.in_contact,
+            com_true: ps.com,
+            centroid_true: centroid,
+            com_eq19: [diag.com_eq19.x, diag.com_eq19.y],
+            com_rls: [diag.com_rls.x, diag.com_rls.y],
+            mass_rls_kg: diag.mass_rls_kg,
+            theta_k: core::array::from_fn(|i| est.theta_k[i]),
+            theta_d,
+            theta_jod: core::array::from_fn(|i| est.theta_jod[i]),
+            theta_ft: core::array::from_fn(|i| est.theta_ft[i]),
+            theta_fi: core::array::from_fn(|i| est.theta_fi[i]),
+            dl_ft: diag.dl_ft,
+            dl_fi: diag.dl_fi,
+            chain_violation_m: ps.chain_violation_m,
+            joints_xy: joints,
+        }
+    }
+
+    /// Runs to the scenario's end (or the controller's fault), streaming samples to `sink`.
+    pub fn run(mut self, mut sink: Option<&mut dyn SampleSink>) -> Result<RunResult, RunError> {
+        let start = Instant::now();
+        let n = self.total_steps();
+        let mut trace = Trace::default();
+        let mut fault = None;
+        for _ in 0..n {
+            match self.step()? {
+                Ok(s) => {
+                    if let Some(sink) = sink.as_deref_mut() {
+                        sink.write(&s).map_err(|e| {
+                            RunError::Sim(SimError::Internal(format!("trace sink: {e}")))
+                        })?;
+                    }
+                    trace.push(&s);
+                }
+                Err(e) => {
+                    fault = Some((self.plant.time_s(), e));
+                    break;
+                }
+            }
+        }
+        let wall = start.elapsed().as_secs_f64();
+        let o = &self.opts;
+        let adaptive = o.controller == ControllerKind::Ahpf;
+        let (metrics, extra) = metrics::compute(
+            &trace,
+            o.scenario.id,
+            o.controller.name(),
+            adaptive,
+            o.plant.params.object_mass_kg,
+            Some(wall),
+        );
+        Ok(RunResult {
+            trace,
+            metrics,
+            extra,
+            fault,
+        })
+    }
+}
+
+/// Convenience: run one paper scenario with the default options.
+pub fn run_scenario(id: ScenarioId, controller: ControllerKind) -> Result<RunResult, RunError> {
+    Simulation::new(RunOptions::new(id, controller)?)?.run(None)
+}

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Runs every test of the project, as CI does. Needs Rust, Python ≥ 3.9 with pip; installs the
+# rest (crates from crates.io, the Python package's dependencies from PyPI) into target/.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export CARGO_TERM_COLOR=never
+
+step() { printf '\n==> %s\n' "$*"; }
+
+step "format"
+cargo fmt --all --check
+
+step "clippy (workspace, all targets, warnings are errors)"
+cargo clippy --workspace --all-targets -- -D warnings
+
+step "Rust tests (release: the closed-loop scenarios run 10 s of physics each)"
+cargo test --release --workspace --exclude ahpf-py
+
+step "docs"
+RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace --exclude ahpf-py
+
+if [ -d firmware ]; then
+  step "freestanding firmware loop (no_std, no libc, no allocator)"
+  (cd firmware && cargo run --release)
+fi
+
+step "benchmarks, once each (smoke test; numbers come from full runs, never from tests)"
+cargo bench --bench control_cycle --bench simulation -- --test
+
+if [ -f pyproject.toml ]; then
+  step "Python package: pip install . into a fresh venv, then pytest"
+  venv=target/venv-test
+  rm -rf "$venv"
+  python3 -m venv "$venv"
+  "$venv/bin/python" -m pip install --quiet --upgrade pip
+  "$venv/bin/python" -m pip install --quiet ".[test]"
+  (cd python/tests && "../../$venv/bin/python" -m pytest -q)
+fi

@@ -1,0 +1,156 @@
+//! The paper's three scenarios closed-loop (issue 3's acceptance bars), against the
+//! simulator's ground truth. Each 10 s run takes well under a second in release.
+
+use std::collections::HashMap;
+use std::sync::OnceLock;
+
+use ahpf::sim::runner::{ControllerKind, GainSet, RunOptions, RunResult, Simulation};
+use ahpf::sim::scenario::ScenarioId;
+
+fn run(id: ScenarioId, c: ControllerKind, gains: GainSet) -> RunResult {
+    let opts = RunOptions::new(id, c)
+        .and_then(|o| o.with_gains(gains))
+        .expect("options");
+    Simulation::new(opts)
+        .expect("simulation")
+        .run(None)
+        .expect("run")
+}
+
+type Key = (ScenarioId, ControllerKind, GainSet);
+
+fn all_runs() -> &'static HashMap<Key, RunResult> {
+    static RUNS: OnceLock<HashMap<Key, RunResult>> = OnceLock::new();
+    RUNS.get_or_init(|| {
+        let mut keys = Vec::new();
+        for g in [GainSet::Paper, GainSet::Tuned] {
+            for id in ScenarioId::ALL {
+                for c in [ControllerKind::Ahpf, ControllerKind::Chpf] {
+                    keys.push((id, c, g));
+                }
+            }
+        }
+        std::thread::scope(|s| {
+            let handles: Vec<_> = keys
+                .iter()
+                .map(|&(id, c, g)| s.spawn(move || ((id, c, g), run(id, c, g))))
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().expect("run thread"))
+                .collect()
+        })
+    })
+}
+
+fn get(id: ScenarioId, c: ControllerKind, g: GainSet) -> &'static RunResult {
+    &all_runs()[&(id, c, g)]
+}
+
+fn m(v: Option<f64>, what: &str) -> f64 {
+    v.unwrap_or_else(|| panic!("metric {what} missing"))
+}
+
+const GAINS: [GainSet; 2] = [GainSet::Paper, GainSet::Tuned];
+
+#[test]
+fn s1_ahpf_tracks_the_tip_within_0_2_mm_and_the_squeeze_within_0_5_n_and_chpf_is_5x_worse() {
+    for g in GAINS {
+        let a = &get(ScenarioId::S1, ControllerKind::Ahpf, g).metrics;
+        let c = &get(ScenarioId::S1, ControllerKind::Chpf, g).metrics;
+        let tip = m(a.tip_rms_mm, "tip");
+        assert!(tip <= 0.2, "{g:?}: AHPF S1 tip RMS {tip} mm");
+        assert!(m(a.internal_force_rms_n, "internal") <= 0.5, "{g:?}: {a:?}");
+        assert!(
+            m(c.tip_rms_mm, "tip") >= 5.0 * tip,
+            "{g:?}: CHPF {:?} vs AHPF {tip}",
+            c.tip_rms_mm
+        );
+    }
+}
+
+#[test]
+fn contact_scenarios_meet_the_tangential_contact_and_internal_force_bars_and_never_lose_contact() {
+    for g in GAINS {
+        for id in [ScenarioId::S2, ScenarioId::S3] {
+            let a = &get(id, ControllerKind::Ahpf, g).metrics;
+            assert!(m(a.tip_tan_rms_mm, "tan") <= 0.5, "{id:?} {g:?}: {a:?}");
+            assert!(
+                m(a.contact_force_rms_n, "contact") <= 0.5,
+                "{id:?} {g:?}: {a:?}"
+            );
+            assert!(
+                m(a.internal_force_rms_n, "internal") <= 0.5,
+                "{id:?} {g:?}: {a:?}"
+            );
+            assert_eq!(
+                m(a.time_out_of_contact_s, "out of contact"),
+                0.0,
+                "{id:?} {g:?}"
+            );
+        }
+    }
+}
+
+#[test]
+fn chpf_is_at_least_3x_worse_in_contact_or_internal_force_in_contact_scenarios() {
+    for g in GAINS {
+        for id in [ScenarioId::S2, ScenarioId::S3] {
+            let a = &get(id, ControllerKind::Ahpf, g).metrics;
+            let c = &get(id, ControllerKind::Chpf, g).metrics;
+            let contact = m(c.contact_force_rms_n, "c") >= 3.0 * m(a.contact_force_rms_n, "a");
+            let internal = m(c.internal_force_rms_n, "c") >= 3.0 * m(a.internal_force_rms_n, "a");
+            assert!(contact || internal, "{id:?} {g:?}: AHPF {a:?} CHPF {c:?}");
+        }
+    }
+}
+
+#[test]
+fn s1_rls_finds_the_true_com_and_mass_and_eq19_sits_on_the_contact_centroid() {
+    for g in GAINS {
+        let r = get(ScenarioId::S1, ControllerKind::Ahpf, g);
+        assert!(
+            m(r.metrics.com_rls_error_mm, "com rls") <= 2.0,
+            "{g:?}: {:?}",
+            r.metrics
+        );
+        assert!(
+            m(r.metrics.mass_rls_error_pct, "mass") <= 2.0,
+            "{g:?}: {:?}",
+            r.metrics
+        );
+        assert!(r.extra.com_to_centroid_mm <= 1.0, "{g:?}: {:?}", r.extra);
+        // eq. 19 cannot find the mass centre: it stays on the centroid, 35 mm from the COM.
+        assert!(
+            m(r.metrics.com_error_mm, "com") > 30.0,
+            "{g:?}: {:?}",
+            r.metrics
+        );
+    }
+}
+
+#[test]
+fn every_run_is_finite_fault_free_and_keeps_the_chain_closed_within_0_1_mm() {
+    for (k, r) in all_runs() {
+        assert!(r.fault.is_none(), "{k:?}: {:?}", r.fault);
+        assert!(r.extra.all_finite, "{k:?}");
+        assert_eq!(r.trace.len(), 10_000, "{k:?}");
+        assert!(
+            m(r.metrics.chain_violation_mm, "chain") <= 0.1,
+            "{k:?}: {:?}",
+            r.metrics
+        );
+    }
+}
+
+#[test]
+fn a_rerun_reproduces_the_trace_bit_for_bit() {
+    let again = run(ScenarioId::S2, ControllerKind::Ahpf, GainSet::Paper);
+    let first = get(ScenarioId::S2, ControllerKind::Ahpf, GainSet::Paper);
+    assert_eq!(again.trace, first.trace);
+    let mut a = again.metrics.clone();
+    a.wall_s = None;
+    let mut b = first.metrics.clone();
+    b.wall_s = None;
+    assert_eq!(a, b);
+}
