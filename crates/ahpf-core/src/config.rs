@@ -279,6 +279,7 @@ pub struct Config<T: RealField + Copy> {
     pub(crate) contact_mass: ContactMass,
     pub(crate) sliding: Sliding,
     pub(crate) rls: RlsConfig<T>,
+    pub(crate) vision_filter_tau_s: Option<T>,
 }
 
 impl<T: RealField + Copy> Config<T> {
@@ -329,6 +330,10 @@ impl<T: RealField + Copy> Config<T> {
     /// The RLS settings.
     pub fn rls(&self) -> &RlsConfig<T> {
         &self.rls
+    }
+    /// Time constant of the vision pose filter, s (`None`: poses used raw).
+    pub fn vision_filter_tau_s(&self) -> Option<T> {
+        self.vision_filter_tau_s
     }
 }
 
@@ -458,6 +463,7 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
                     initial_covariance: c(100.0),
                     max_covariance_trace: c(1.0e4),
                 },
+                vision_filter_tau_s: Some(c(0.02)),
             },
         }
     }
@@ -490,6 +496,11 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
     /// Sets the input limits.
     pub fn limits(mut self, l: Limits<T>) -> Self {
         self.config.limits = l;
+        self
+    }
+    /// Sets the vision pose filter time constant, s (`None`: raw poses; typical 0.02).
+    pub fn vision_filter(mut self, tau_s: Option<T>) -> Self {
+        self.config.vision_filter_tau_s = tau_s;
         self
     }
     /// Sets the RLS settings.
@@ -591,6 +602,11 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
             {
                 return Err(ConfigError::OutOfRange("rt.max_angle_rad"));
             }
+        }
+        if let Some(tau) = cfg.vision_filter_tau_s
+            && !(tau.is_finite() && tau > T::zero())
+        {
+            return Err(ConfigError::NotPositive("vision_filter_tau_s"));
         }
         let r = &cfg.rls;
         if !(r.forgetting.is_finite() && r.forgetting > T::zero() && r.forgetting <= T::one()) {

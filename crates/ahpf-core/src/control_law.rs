@@ -10,7 +10,7 @@ use nalgebra::{Matrix3, RealField, SMatrix, SVector, Vector2, Vector3, Vector6};
 use crate::config::{Config, ContactMass, ForceFeedforward, RtMode, Scheme, Sliding};
 use crate::error::{Input, StepError};
 use crate::estimators::rls::RlsSample;
-use crate::estimators::{ComEstimator, RlsEstimator, contact_force_estimate};
+use crate::estimators::{ComEstimator, RlsEstimator, VisionFilter, contact_force_estimate};
 use crate::grasp::GraspGeometry;
 use crate::pinv::damped_pinv3;
 use crate::regressors::{
@@ -80,6 +80,7 @@ pub struct State<T: RealField + Copy> {
     est: Estimates<T>,
     com: ComEstimator<T>,
     rls: RlsEstimator<T>,
+    vision: VisionFilter<T>,
     dl_ft: T,
     dl_fi: T,
     prev: Option<Previous<T>>,
@@ -99,6 +100,10 @@ impl<T: RealField + Copy> State<T> {
     /// The eq. 19 estimator state.
     pub fn com_estimator(&self) -> &ComEstimator<T> {
         &self.com
+    }
+    /// The vision pose filter state (filtered poses).
+    pub fn vision_filter(&self) -> &VisionFilter<T> {
+        &self.vision
     }
     /// The RLS identification state.
     pub fn rls(&self) -> &RlsEstimator<T> {
@@ -212,6 +217,7 @@ impl<T: RealField + Copy> Controller<T> {
             },
             com: ComEstimator::new(i.com_f_hat),
             rls: RlsEstimator::new(&self.config.rls, &i.inertial),
+            vision: VisionFilter::default(),
             dl_ft: T::zero(),
             dl_fi: T::zero(),
             prev: None,
@@ -305,11 +311,31 @@ impl<T: RealField + Copy> Controller<T> {
     pub fn step(
         &self,
         state: &mut State<T>,
-        m: &Measurement<T>,
+        m_raw: &Measurement<T>,
         r: &Reference<T>,
         dt: T,
     ) -> Result<Command<T>, StepError> {
-        self.validate(m, r, dt)?;
+        self.validate(m_raw, r, dt)?;
+        // Vision pose filter (see `estimators::vision`); everything below reads the filtered
+        // poses.
+        let (vision_next, m) = match self.config.vision_filter_tau_s {
+            Some(tau) => {
+                let z = [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t];
+                let v = [m_raw.xd_e[0], m_raw.xd_e[1], m_raw.xd_t];
+                let f = state.vision.updated(&z, &v, tau, dt);
+                let [e1, e2, t] = f.pose;
+                (
+                    f,
+                    Measurement {
+                        x_e: [e1, e2],
+                        x_t: t,
+                        ..*m_raw
+                    },
+                )
+            }
+            None => (state.vision, *m_raw),
+        };
+        let m = &m;
         let cfg = &self.config;
         let g = &cfg.gains;
         let lim = &cfg.limits;
@@ -581,6 +607,7 @@ impl<T: RealField + Copy> Controller<T> {
         state.est = est_next;
         state.com = com_next;
         state.rls = rls_next;
+        state.vision = vision_next;
         state.dl_ft = dl_ft_c;
         state.dl_fi = dl_fi_c;
         state.prev = Some(Previous {

@@ -5,7 +5,9 @@
 pub mod com;
 pub mod contact;
 pub mod rls;
+pub mod vision;
 
 pub use com::{ComEstimator, ComGains};
 pub use contact::contact_force_estimate;
 pub use rls::{InertialEstimate, RlsConfig, RlsEstimator};
+pub use vision::VisionFilter;
