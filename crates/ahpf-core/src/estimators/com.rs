@@ -1,4 +1,4 @@
-//! The paper's COM estimator (eq. 19, "virtual link" after its ref. [22]).
+//! The paper's COM estimator (eq. 19, "virtual link" after its ref. 22).
 //!
 //! `X̂_et = X̂_o + R f̂`, `e = X_et − X̂_et`, `f̂̇ = φ Rᵀ e − ν f̂`,
 //! `x̂_o = ⅓(x_e1 + x_e2 + x_t − Σ R_i f̂_i)`, with `f̂_i` the COM→point vectors in the
