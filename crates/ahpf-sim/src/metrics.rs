@@ -317,6 +317,8 @@ pub fn markdown_table(runs: &[Metrics]) -> String {
 fn fmt_sig(x: f64) -> String {
     if x == 0.0 {
         "0".into()
+    } else if x.abs() < 1e-3 {
+        format!("{x:.1e}")
     } else if x.abs() >= 100.0 {
         format!("{x:.1}")
     } else if x.abs() >= 1.0 {

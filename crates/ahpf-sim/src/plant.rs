@@ -23,13 +23,15 @@
 //!   `Δv, Δω` the object's COM velocity change over the substep and `r` the world vectors from
 //!   the COM to the grasp points and the tip. The integrator's discrete momentum balance of the
 //!   object body over one substep is exactly this sum, so the recovered `f₁` is consistent with
-//!   what the solver did; its error is `O(h)` in the object's jerk (zero at rest). The static
-//!   tests in `tests/plant_static.rs` check both wrenches against an independent closed-chain
-//!   statics computation.
+//!   what the solver did; its error is `O(h)` in the object's jerk (zero at rest).
+//!   `tests/plant_static.rs` checks both wrenches against an independent closed-chain statics
+//!   computation (errors ~2e-5 N), `tests/plant_dynamic.rs` against each arm's inverse
+//!   dynamics during motion, in free space and in contact (~5e-3 N·m, the finite-difference
+//!   error of that check).
 //!
 //! # Stepping
 //! A control period `dt_s` is split into `substeps` pipeline steps of `h = dt_s/substeps`
-//! (one rapier solver iteration each), so the penalty contact force is re-evaluated every
+//! (one rapier solver iteration of `solver_iterations` PGS sweeps each), so the penalty contact force is re-evaluated every
 //! substep (explicitly, from the pose at the start of the substep), while the joint torques
 //! are held over the whole period. Joint torques are applied as equal and opposite body
 //! torques on the two bodies of each joint. Sleeping, CCD and rapier's own contacts are off
@@ -386,7 +388,7 @@ pub struct PlantState {
     /// Tool tip twist `(m/s, m/s, rad/s)`.
     pub xd_t: [f64; 3],
     /// Wrist wrench `(f_x N, f_y N, τ_z N·m)` that end-effector `i` exerts on the object, world
-    /// axes, at the grasp point; from the last substep.
+    /// axes, at the grasp point; from the last substep (all zero before the first step).
     pub f_e: [[f64; 3]; 2],
     /// True object COM, world, m.
     pub com: [f64; 2],
@@ -630,15 +632,25 @@ impl Plant {
         self.steps as f64 * self.cfg.dt_s
     }
 
-    /// Replaces the environment (e.g. a surface that retracts, for contact-loss tests).
-    /// An invalid environment (non-unit normal, non-positive radius) is ignored and
-    /// [`Environment::None`] is used instead.
+    /// Replaces the environment (e.g. a surface that retracts, for contact-loss tests); takes
+    /// effect from the next substep. An invalid environment (non-finite, non-unit normal,
+    /// non-positive radius) is replaced by [`Environment::None`]; use
+    /// [`Plant::try_set_environment`] to reject it instead.
     pub fn set_environment(&mut self, env: Environment) {
-        self.cfg.environment = if env.validate().is_ok() {
-            env
-        } else {
-            Environment::None
-        };
+        if self.try_set_environment(env).is_err() {
+            self.cfg.environment = Environment::None;
+        }
+    }
+
+    /// Replaces the environment, rejecting an invalid one (the old one is kept then).
+    ///
+    /// # Errors
+    /// [`SimError::InvalidConfig`] for a non-finite value, a non-unit flat normal or a
+    /// non-positive disc radius.
+    pub fn try_set_environment(&mut self, env: Environment) -> Result<(), SimError> {
+        env.validate()?;
+        self.cfg.environment = env;
+        Ok(())
     }
 
     /// Advances one control period `dt_s` with the joint torques `tau` (N·m, arm 1 then arm 2,
