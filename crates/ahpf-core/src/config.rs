@@ -250,6 +250,9 @@ pub struct Limits<T: RealField + Copy> {
     pub min_grasp_distance_m: T,
     /// Nominal grasp distance and tolerance, m: vision poses further off are rejected.
     pub grasp_distance_m: Option<(T, T)>,
+    /// Nominal distance from the grasp midpoint to the tip and tolerance, m: a tip pose
+    /// further off is rejected as inconsistent with the grasp.
+    pub tip_distance_m: Option<(T, T)>,
     /// Contact detected when `λ̂_t` exceeds this, N (typical 1). The contact-force integral
     /// only integrates in contact and decays otherwise, so it cannot wind up in free flight.
     pub contact_threshold_n: T,
@@ -362,6 +365,8 @@ pub mod paper_system {
     pub const TIP_TO_CENTROID_M: [f64; 2] = [0.0, -0.199367];
     /// Distance between the grasp points, m.
     pub const GRASP_DISTANCE_M: f64 = 0.300;
+    /// Distance from the grasp midpoint to the tip, m (|(−0.03, 0.21796) − (−0.03, −0.08109)|).
+    pub const TIP_DISTANCE_M: f64 = 0.29905;
 }
 
 impl<T: RealField + Copy> ConfigBuilder<T> {
@@ -435,6 +440,7 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
             max_wrist_torque_nm: c(100.0),
             min_grasp_distance_m: c(0.01),
             grasp_distance_m: Some((c(ps::GRASP_DISTANCE_M), c(0.02))),
+            tip_distance_m: Some((c(ps::TIP_DISTANCE_M), c(0.02))),
             contact_threshold_n: c(1.0),
             contact_band_m: c(0.002),
             contact_integral_leak_per_s: c(10.0),
@@ -468,6 +474,26 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
         }
     }
 
+    /// Sets the scheme (AHPF or CHPF).
+    pub fn scheme(mut self, scheme: Scheme) -> Self {
+        self.config.scheme = scheme;
+        self
+    }
+    /// Replaces the initial estimates.
+    pub fn initial(mut self, initial: InitialEstimates<T>) -> Self {
+        self.config.initial = initial;
+        self
+    }
+    /// Replaces the projection bounds.
+    pub fn bounds(mut self, bounds: ParamBounds<T>) -> Self {
+        self.config.bounds = bounds;
+        self
+    }
+    /// Replaces the arm bases.
+    pub fn arm(mut self, arm: DualArm<T>) -> Self {
+        self.config.arm = arm;
+        self
+    }
     /// Replaces the gains.
     pub fn gains(mut self, gains: Gains<T>) -> Self {
         self.config.gains = gains;
@@ -572,7 +598,10 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
                 return Err(ConfigError::NotPositive(name));
             }
         }
-        if !l.tau_max.iter().all(|v| v.is_finite() && *v > T::zero()) {
+        if !l.tau_max.iter().all(|v| v.is_finite()) {
+            return Err(ConfigError::NonFinite("limits.tau_max"));
+        }
+        if !l.tau_max.iter().all(|v| *v > T::zero()) {
             return Err(ConfigError::NotPositive("limits.tau_max"));
         }
         let joints_ok = l
@@ -583,10 +612,18 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
         if !joints_ok {
             return Err(ConfigError::Bounds("limits.joint_lo/joint_hi"));
         }
-        if let Some((d, tol)) = l.grasp_distance_m
-            && !(d.is_finite() && tol.is_finite() && d > T::zero() && tol > T::zero())
-        {
-            return Err(ConfigError::NotPositive("limits.grasp_distance_m"));
+        for (name, lim) in [
+            ("limits.grasp_distance_m", l.grasp_distance_m),
+            ("limits.tip_distance_m", l.tip_distance_m),
+        ] {
+            if let Some((d, tol)) = lim {
+                if !(d.is_finite() && tol.is_finite()) {
+                    return Err(ConfigError::NonFinite(name));
+                }
+                if !(d > T::zero() && tol > T::zero()) {
+                    return Err(ConfigError::NotPositive(name));
+                }
+            }
         }
         if let RtMode::Orthogonal {
             delta,

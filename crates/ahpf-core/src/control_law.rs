@@ -275,6 +275,14 @@ impl<T: RealField + Copy> Controller<T> {
                 return Err(StepError::NonFinite(input));
             }
         }
+        let surface_finite = match r.surface {
+            Surface::None => true,
+            Surface::Flat { point, normal } => finite(&point) && finite(&normal),
+            Surface::Disc { centre, radius } => finite(&centre) && radius.is_finite(),
+        };
+        if !surface_finite {
+            return Err(StepError::NonFinite(Input::Surface));
+        }
         if !r.surface.is_valid() {
             return Err(StepError::SurfaceUndefined);
         }
@@ -301,6 +309,14 @@ impl<T: RealField + Copy> Controller<T> {
         if d < lim.min_grasp_distance_m || off {
             let distance_m = d.to_subset().unwrap_or(f64::NAN);
             return Err(StepError::GraspInconsistent { distance_m });
+        }
+        if let Some((nominal, tol)) = lim.tip_distance_m {
+            let mid = (xy(&m.x_e[0]) + xy(&m.x_e[1])) * T::from_subset(&0.5);
+            let dt_m = (xy(&m.x_t) - mid).norm();
+            if (dt_m - nominal).abs() > tol {
+                let distance_m = dt_m.to_subset().unwrap_or(f64::NAN);
+                return Err(StepError::TipInconsistent { distance_m });
+            }
         }
         Ok(())
     }
@@ -386,8 +402,9 @@ impl<T: RealField + Copy> Controller<T> {
         } else {
             state.rls
         };
-        let inertial = rls_next.estimate();
         let (mlo, mhi) = cfg.bounds.mass_kg;
+        let rls_next = rls_next.projected(mlo, mhi, cfg.bounds.max_tip_to_com_m);
+        let inertial = rls_next.estimate();
         let mass_rls = inertial.mass_kg.max(mlo).min(mhi);
         let mass_contact = match cfg.contact_mass {
             ContactMass::Identified => mass_rls,

@@ -23,8 +23,8 @@
 //! In contact each sample's wrench is projected on its own tangent before anything else, so
 //! the unknown normal force cancels exactly even when the normal turns; the projected rows,
 //! not the world rows, are then filtered. (Filtering world rows and projecting the filtered
-//! force on the current tangent leaks the lagged normal force into the tangential row: on a
-//! normal turning at 1 rad/s that biased the COM by 0.1 m.)
+//! force on the current tangent leaks the lagged normal force into the tangential row: with
+//! a 15 N force on a normal swinging ±0.5 rad at 0.7 Hz that biased the COM by 0.11 m.)
 //!
 //! The regressor rows and the measured wrenches pass through the same first-order low-pass
 //! (time constant `filter_tau_s`) so the filter's lag does not bias the fit; it restarts from
@@ -135,6 +135,23 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             tip_to_com_obj: c,
             inertia_kgm2: self.theta.w - m * c.norm_squared(),
         }
+    }
+
+    /// The estimator with its parameters projected onto `m ∈ [m_lo, m_hi]` (kg) and a
+    /// tip→COM distance of at most `max_c_m` (m); the first-moment entries are rescaled to
+    /// keep the identified COM direction.
+    pub fn projected(&self, m_lo: T, m_hi: T, max_c_m: T) -> Self {
+        let mut next = *self;
+        let m = self.theta.x.max(m_lo).min(m_hi);
+        let mc = Vector2::new(self.theta.y, self.theta.z);
+        let c_norm = mc.norm() / m;
+        let mc = if c_norm > max_c_m {
+            mc * (max_c_m / c_norm)
+        } else {
+            mc
+        };
+        next.theta = Vector4::new(m, mc.x, mc.y, self.theta.w);
+        next
     }
 
     /// Estimated COM in world coordinates, m, for tip pose `x_t`.

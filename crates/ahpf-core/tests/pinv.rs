@@ -1,0 +1,418 @@
+//! The Gaussian-damped pseudoinverse (eq. 27, `ahpf-planar.md` §2) against independent
+//! computations.
+//!
+//! Oracles (f64): `try_inverse` and nalgebra's 3×3 SVD `pseudo_inverse` far from
+//! singularity, and everywhere eq. 27 evaluated from a one-sided (Hestenes) Jacobi SVD
+//! written here. nalgebra's 3×3 SVD (the implementation's) goes through the eigenvectors of
+//! `JᵀJ`; the Jacobi SVD shares no code with it and keeps small singular values accurate.
+//! nalgebra's general (Golub–Kahan) SVD is not used as an oracle: for near-repeated singular
+//! values it can return a wrong decomposition (dimforge/nalgebra#1172; seen here on
+//! `blockdiag(J, 10)` with σ₁ − σ₂ = 1e-5: `‖UΣVᵀ − A‖ = 0.3`).
+
+#[macro_use]
+mod common;
+
+use std::f64::consts::PI;
+use std::sync::mpsc;
+use std::time::Duration;
+
+use ahpf_core::kinematics::jacobian;
+use ahpf_core::pinv::{Damping, PinvError, damped_pinv3, damped_pinv3_svd, damping_factor};
+use common::*;
+use nalgebra::{Matrix3, RealField, Rotation3, Vector3};
+use proptest::prelude::*;
+
+fn paper_damping<T: RealField + Copy>() -> Damping<T> {
+    Damping {
+        lambda_max: t(0.1),
+        epsilon: t(0.05),
+    }
+}
+
+/// `λ(σ)` of eq. 27 in f64.
+fn lambda64(sigma: f64) -> f64 {
+    0.1 * (-(sigma / 0.05).powi(2)).exp()
+}
+
+/// One-sided Jacobi SVD `A = U Σ Vᵀ` (columns of `A V` orthogonalised by plane rotations
+/// until every pair is orthogonal to machine precision). Returns `(σ, U, V)`, σ unsorted;
+/// a zero column of `A V` gets a zero `U` column.
+fn jacobi_svd(a: &Matrix3<f64>) -> (Vector3<f64>, Matrix3<f64>, Matrix3<f64>) {
+    let mut w = *a;
+    let mut v = Matrix3::identity();
+    for _sweep in 0..100 {
+        let mut off = 0.0f64;
+        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
+            let alpha = w.column(p).norm_squared();
+            let beta = w.column(q).norm_squared();
+            let gamma = w.column(p).dot(&w.column(q));
+            if alpha == 0.0 || beta == 0.0 || gamma == 0.0 {
+                continue;
+            }
+            off = off.max(gamma.abs() / (alpha * beta).sqrt());
+            let zeta = (beta - alpha) / (2.0 * gamma);
+            let tn = zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt());
+            let c = 1.0 / (1.0 + tn * tn).sqrt();
+            let s = c * tn;
+            for m in [&mut w, &mut v] {
+                let (cp, cq) = (m.column(p).into_owned(), m.column(q).into_owned());
+                m.set_column(p, &(cp * c - cq * s));
+                m.set_column(q, &(cp * s + cq * c));
+            }
+        }
+        if off < 1e-15 {
+            break;
+        }
+    }
+    let sigma = Vector3::from_fn(|i, _| w.column(i).norm());
+    let mut u = Matrix3::zeros();
+    for i in 0..3 {
+        if sigma[i] > 0.0 {
+            u.set_column(i, &(w.column(i) / sigma[i]));
+        }
+    }
+    (sigma, u, v)
+}
+
+/// Eq. 27 from the Jacobi SVD: `Σ σ/(σ² + λ(σ)²) v uᵀ`.
+fn eq27_ref(j: &Matrix3<f64>) -> Matrix3<f64> {
+    let (sigma, u, v) = jacobi_svd(j);
+    let mut out = Matrix3::zeros();
+    for i in 0..3 {
+        let s = sigma[i];
+        out += v.column(i) * u.column(i).transpose() * (s / (s * s + lambda64(s).powi(2)));
+    }
+    out
+}
+
+/// Singular values of a 3×3 matrix, descending (Jacobi SVD).
+fn singular_values_ref(j: &Matrix3<f64>) -> [f64; 3] {
+    let mut s: [f64; 3] = jacobi_svd(j).0.into();
+    s.sort_by(|a, b| b.total_cmp(a));
+    s
+}
+
+/// `sup_σ σ/(σ² + λ(σ)²)`: the largest singular value eq. 27 can give, on a fine grid.
+fn gain_sup() -> f64 {
+    (1..=200_000)
+        .map(|k| {
+            let s = k as f64 * 1e-6;
+            s / (s * s + lambda64(s).powi(2))
+        })
+        .fold(0.0, f64::max)
+}
+
+/// A random matrix `U diag(σ) Vᵀ` with `σ` in `[lo, hi]` and a random sign of the
+/// determinant, rounded through `T` (the oracles see the rounded matrix).
+fn matrices(lo: f64, hi: f64) -> impl Strategy<Value = Matrix3<f64>> {
+    let rot = || prop::array::uniform3(-PI..PI);
+    (rot(), rot(), prop::array::uniform3(lo..hi), prop::bool::ANY).prop_map(|(a, b, s, flip)| {
+        let u = Rotation3::from_euler_angles(a[0], a[1], a[2]).into_inner();
+        let v = Rotation3::from_euler_angles(b[0], b[1], b[2]).into_inner();
+        let d = Matrix3::from_diagonal(&Vector3::new(if flip { -s[0] } else { s[0] }, s[1], s[2]));
+        u * d * v.transpose()
+    })
+}
+
+fn rounded<T: RealField + Copy + Into<f64>>(m: &Matrix3<f64>) -> (Matrix3<T>, Matrix3<f64>) {
+    let mt: Matrix3<T> = from64(m);
+    (mt, to64(&mt))
+}
+
+/// Random 3R arm Jacobians (eq. 1): lengths 0.1–0.6 m, any joints, either base angle.
+fn arm_jacobians() -> impl Strategy<Value = Matrix3<f64>> {
+    (
+        prop::bool::ANY,
+        prop::array::uniform3(0.1..0.6f64),
+        prop::array::uniform3(-PI..PI),
+    )
+        .prop_map(|(b, l, q)| {
+            jacobian(
+                if b { PI } else { 0.0 },
+                &Vector3::from(l),
+                &Vector3::from(q),
+            )
+        })
+}
+
+// ---------------------------------------------------------------- far from singularity
+
+/// Far from singularity (σ_min ≥ 0.25 ≫ ε = 0.05) both paths equal the inverse and the
+/// Moore–Penrose pseudo-inverse: random matrices with σ ∈ [0.25, 3] and arm Jacobians
+/// whose smallest singular value is at least 0.25.
+fn check_equals_inverse<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {
+    let arms =
+        arm_jacobians().prop_filter("near-singular arm", |j| singular_values_ref(j)[2] >= 0.25);
+    let strat = prop_oneof![matrices(0.25, 3.0), arms];
+    run_prop(name, 1024, tol, strat, |m| {
+        let (mt, m64) = rounded::<T>(&m);
+        let inv = m64.try_inverse().expect("invertible");
+        let mp = m64.svd(true, true).pseudo_inverse(1e-12).expect("svd");
+        let d = paper_damping::<T>();
+        let fast = to64(&damped_pinv3(&mt, &d).expect("finite"));
+        let svd = to64(&damped_pinv3_svd(&mt, &d).expect("finite"));
+        rel_err(&fast, &inv)
+            .max(rel_err(&svd, &inv))
+            .max(rel_err(&fast, &mp))
+            .max(rel_err(&svd, &mp))
+    });
+}
+both!(
+    damped_pinv_equals_inverse_and_moore_penrose_far_from_singularity,
+    check_equals_inverse,
+    1e-12,
+    2e-5
+);
+
+/// Where `damped_pinv3` takes its fast path (the condition `λ(σ_lb)² ≤ ε_mach σ_lb²` with
+/// `σ_lb = 2|det J|/‖J‖_F²`, replicated here in `T`), it agrees with the SVD path. The
+/// sample is built so that both outcomes of the condition occur, and both are counted.
+fn check_fast_path_agrees<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {
+    let taken = std::cell::Cell::new((0u32, 0u32));
+    let strat = prop_oneof![matrices(0.05, 3.0), arm_jacobians()];
+    run_prop(name, 2048, tol, strat, |m| {
+        let (mt, _) = rounded::<T>(&m);
+        let d = paper_damping::<T>();
+        let fro2 = mt.norm_squared();
+        let sigma_lb = (T::one() + T::one()) * mt.determinant().abs() / fro2;
+        let lam = damping_factor(sigma_lb, &d);
+        let fast_taken =
+            sigma_lb > T::zero() && lam * lam <= T::default_epsilon() * sigma_lb * sigma_lb;
+        let (y, n) = taken.get();
+        taken.set(if fast_taken { (y + 1, n) } else { (y, n + 1) });
+        if !fast_taken {
+            return 0.0;
+        }
+        let fast = to64(&damped_pinv3(&mt, &d).expect("finite"));
+        let svd = to64(&damped_pinv3_svd(&mt, &d).expect("finite"));
+        rel_err(&fast, &svd)
+    });
+    let (y, n) = taken.get();
+    eprintln!("{name}: fast path taken in {y} cases, SVD path in {n}");
+    assert!(
+        y >= 200 && n >= 200,
+        "both paths must be exercised: {y} / {n}"
+    );
+}
+both!(
+    fast_path_agrees_with_svd_path_where_it_is_taken,
+    check_fast_path_agrees,
+    1e-12,
+    1e-5
+);
+
+// ---------------------------------------------------------------- damped region
+
+/// Everywhere, including at and near singularity (σ_min ∈ [0, 0.2]) and with repeated
+/// singular values, both paths converge and equal eq. 27 evaluated from an independent SVD.
+/// Errors relative to `sup ‖J†‖`.
+fn check_equals_eq27<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {
+    // Two singular values in [0.3, 3], the third in [0, 0.2] or exactly 0.
+    let near = (matrices(0.3, 3.0), 0.0..0.2f64, prop::bool::ANY).prop_map(|(m, s3, exact)| {
+        let (mut sigma, u, v) = jacobi_svd(&m);
+        let imin = sigma.imin();
+        sigma[imin] = if exact { 0.0 } else { s3 };
+        u * Matrix3::from_diagonal(&sigma) * v.transpose()
+    });
+    // Repeated singular values (σ, σ, s) and (σ, s, s), and multiples of rotations.
+    let rot = || prop::array::uniform3(-PI..PI);
+    let repeated = (rot(), rot(), 0.0..3.0f64, 0.0..3.0f64, prop::bool::ANY).prop_map(
+        |(a, b, x, y, pair_first)| {
+            let u = Rotation3::from_euler_angles(a[0], a[1], a[2]).into_inner();
+            let v = Rotation3::from_euler_angles(b[0], b[1], b[2]).into_inner();
+            let sigma = if pair_first {
+                Vector3::new(x, x, y)
+            } else {
+                Vector3::new(x, y, y)
+            };
+            u * Matrix3::from_diagonal(&sigma) * v.transpose()
+        },
+    );
+    let strat = prop_oneof![near, repeated, arm_jacobians(), matrices(0.0, 0.3)];
+    let sup = gain_sup();
+    run_prop(name, 1024, tol, strat, |m| {
+        let (mt, m64) = rounded::<T>(&m);
+        let want = eq27_ref(&m64);
+        let d = paper_damping::<T>();
+        let fast = to64(&damped_pinv3(&mt, &d).expect("finite"));
+        let svd = to64(&damped_pinv3_svd(&mt, &d).expect("finite"));
+        (fast - want).amax().max((svd - want).amax()) / sup
+    });
+}
+both!(
+    damped_pinv_equals_eq27_from_independent_svd_including_singular_matrices,
+    check_equals_eq27,
+    1e-12,
+    5e-5
+);
+
+/// `‖J†‖₂ ≤ sup_σ σ/(σ² + λ(σ)²)` (≈ 14.4 for the paper's λ_max = 0.1, ε = 0.05) for
+/// every matrix, singular or not, scaled from 1e-6 to 10; the zero matrix maps to zero.
+fn check_bounded<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {
+    let sup = gain_sup();
+    eprintln!("{name}: sup σ/(σ² + λ²) = {sup:.4}");
+    assert!((14.0..15.0).contains(&sup), "sup {sup}");
+    let strat = (
+        prop_oneof![matrices(0.0, 3.0), arm_jacobians()],
+        prop::sample::select(vec![1e-6, 1e-3, 0.03, 0.06, 0.1, 1.0, 10.0]),
+    );
+    let peak = std::cell::Cell::new(0.0f64);
+    run_prop(name, 1024, tol, strat, |(m, k)| {
+        let (mt, _) = rounded::<T>(&(m * k));
+        let d = paper_damping::<T>();
+        let p = to64(&damped_pinv3(&mt, &d).expect("finite"));
+        let norm = singular_values_ref(&p)[0];
+        peak.set(peak.get().max(norm / sup));
+        ((norm - sup) / sup).max(0.0)
+    });
+    // The sample reaches the bound, so the bound is tight, not vacuous.
+    eprintln!("{name}: largest ‖J†‖/sup = {:.6}", peak.get());
+    assert!(peak.get() > 0.99, "{}", peak.get());
+    let zero = damped_pinv3(&Matrix3::<T>::zeros(), &paper_damping()).expect("finite");
+    assert_eq!(zero, Matrix3::zeros());
+}
+both!(
+    damped_pinv_norm_never_exceeds_sup_of_sigma_over_sigma2_plus_lambda2,
+    check_bounded,
+    1e-9,
+    1e-4
+);
+
+/// Sweeping an arm through its straight-elbow singularity `q₂ = 0` (hitting it exactly):
+/// the pinv changes by at most `L·δ` between neighbouring joints `δ` apart, with the same
+/// Lipschitz bound `L` at two resolutions (a jump would make the smaller `δ` fail), and
+/// never exceeds the norm bound. The plain inverse over the same sweep blows up, so the
+/// sweep does pass through the singularity.
+fn check_continuous<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {
+    let d = paper_damping::<T>();
+    let sup = gain_sup();
+    let mut worst_rate = 0.0f64;
+    for (lengths, q1, q3) in [
+        ([0.400, 0.285, 0.220], PI / 3.0, 0.0),
+        ([0.320, 0.228, 0.176], -1.0, 0.7),
+        ([0.400, 0.285, 0.220], 2.0, -1.3),
+    ] {
+        let l = Vector3::<T>::new(t(lengths[0]), t(lengths[1]), t(lengths[2]));
+        let pinv_at = |q2: f64| -> Matrix3<f64> {
+            let j = jacobian(T::zero(), &l, &Vector3::new(t(q1), t(q2), t(q3)));
+            to64(&damped_pinv3(&j, &d).expect("finite"))
+        };
+        for (delta, n) in [(1e-4, 2000i32), (1e-5, 2000)] {
+            let mut prev = pinv_at(-f64::from(n) * delta);
+            for k in (-n + 1)..=n {
+                let q2 = f64::from(k) * delta;
+                let p = pinv_at(q2);
+                assert!(p.amax() <= sup * 1.0001, "unbounded at q2 = {q2}");
+                worst_rate = worst_rate.max((p - prev).amax() / delta);
+                prev = p;
+            }
+        }
+        // The undamped inverse near q₂ = 0 is huge: the sweep meets the singularity.
+        let j_near = jacobian(0.0, &Vector3::from(lengths), &Vector3::new(q1, 1e-5, q3));
+        assert!(j_near.try_inverse().expect("regular").amax() > 1e3);
+    }
+    check_err(name, worst_rate, tol);
+}
+both!(
+    damped_pinv_is_lipschitz_continuous_through_q2_zero_singularity,
+    check_continuous,
+    40.0,
+    40.0
+);
+
+// ---------------------------------------------------------------- bad input
+
+/// Runs `f` on a helper thread and fails if it does not return within 5 s.
+fn within_5s<R: Send + 'static>(f: impl FnOnce() -> R + Send + 'static) -> R {
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(f());
+    });
+    rx.recv_timeout(Duration::from_secs(5))
+        .expect("did not return within 5 s")
+}
+
+/// NaN or ±∞ in any entry gives `Err(NonFinite)` from both entry points, promptly; huge but
+/// finite entries (whose squares overflow) return promptly with an error or a finite
+/// result, never a hang or a panic.
+fn check_non_finite<T: RealField + Copy + Into<f64> + Send + 'static>(_name: &str, _tol: f64) {
+    let big = if std::mem::size_of::<T>() == 4 {
+        1e30
+    } else {
+        1e300
+    };
+    within_5s(move || {
+        let base: Matrix3<T> = from64(&jacobian(
+            0.0,
+            &Vector3::new(0.4, 0.285, 0.22),
+            &Vector3::new(1.0, 1.5, 0.0),
+        ));
+        let d = paper_damping::<T>();
+        for idx in 0..9 {
+            for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                let mut m = base;
+                m[idx] = t(bad);
+                assert_eq!(
+                    damped_pinv3(&m, &d),
+                    Err(PinvError::NonFinite),
+                    "{bad} at {idx}"
+                );
+                assert_eq!(
+                    damped_pinv3_svd(&m, &d),
+                    Err(PinvError::NonFinite),
+                    "{bad} at {idx}"
+                );
+            }
+            let mut m = base;
+            m[idx] = t(big);
+            // An error is fine; a result must be finite.
+            for p in [damped_pinv3(&m, &d), damped_pinv3_svd(&m, &d)]
+                .into_iter()
+                .flatten()
+            {
+                assert!(p.iter().all(|x| x.is_finite()));
+            }
+        }
+        let huge = base * t::<T>(big);
+        for p in [damped_pinv3(&huge, &d), damped_pinv3_svd(&huge, &d)]
+            .into_iter()
+            .flatten()
+        {
+            assert!(p.iter().all(|x| x.is_finite()));
+        }
+    });
+}
+both!(
+    non_finite_input_gives_non_finite_error_and_never_hangs,
+    check_non_finite,
+    0.0,
+    0.0
+);
+
+/// The oracle itself: the Jacobi SVD recomposes random and singular matrices with
+/// orthonormal `U` (non-zero columns) and `V`, including repeated singular values.
+#[test]
+fn jacobi_svd_oracle_recomposes_with_orthonormal_factors() {
+    let strat = prop_oneof![
+        matrices(0.0, 3.0),
+        arm_jacobians(),
+        Just(Matrix3::identity()),
+        Just(Matrix3::from_diagonal(&Vector3::new(2.274_01, 2.274, 0.13))),
+        Just(Matrix3::zeros()),
+    ];
+    run_prop("jacobi_svd_oracle", 2048, 1e-14, strat, |m| {
+        let (sigma, u, v) = jacobi_svd(&m);
+        let recomposed = u * Matrix3::from_diagonal(&sigma) * v.transpose();
+        let mut err =
+            rel_err(&recomposed, &m).max(rel_err(&(v.transpose() * v), &Matrix3::identity()));
+        for i in 0..3 {
+            for k in 0..3 {
+                if sigma[i] > 1e-8 && sigma[k] > 1e-8 {
+                    let want = if i == k { 1.0 } else { 0.0 };
+                    err = err.max((u.column(i).dot(&u.column(k)) - want).abs());
+                }
+            }
+        }
+        err
+    });
+}
