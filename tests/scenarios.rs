@@ -23,7 +23,7 @@ fn all_runs() -> &'static HashMap<Key, RunResult> {
     static RUNS: OnceLock<HashMap<Key, RunResult>> = OnceLock::new();
     RUNS.get_or_init(|| {
         let mut keys = Vec::new();
-        for g in [GainSet::Paper, GainSet::Tuned] {
+        for g in GainSet::ALL {
             for id in ScenarioId::ALL {
                 for c in [ControllerKind::Ahpf, ControllerKind::Chpf] {
                     keys.push((id, c, g));
@@ -51,7 +51,7 @@ fn m(v: Option<f64>, what: &str) -> f64 {
     v.unwrap_or_else(|| panic!("metric {what} missing"))
 }
 
-const GAINS: [GainSet; 2] = [GainSet::Paper, GainSet::Tuned];
+const GAINS: [GainSet; 3] = GainSet::ALL;
 
 #[test]
 fn s1_ahpf_tracks_the_tip_within_0_2_mm_and_the_squeeze_within_0_5_n_and_chpf_is_5x_worse() {
@@ -153,4 +153,19 @@ fn a_rerun_reproduces_the_trace_bit_for_bit() {
     let mut b = first.metrics.clone();
     b.wall_s = None;
     assert_eq!(a, b);
+}
+
+/// Regression: with the paper's gains the two contact integrals disagree at steady contact,
+/// `s` never vanishes and the adaptation drifts in directions the closed chain cannot observe
+/// (11 N/N·m RMS of uncontrolled internal wrench in S2/S3). The consistent preset keeps it
+/// near the design note's expected 1.
+#[test]
+fn consistent_gains_keep_the_uncontrolled_internal_wrench_below_2_5() {
+    for id in ScenarioId::ALL {
+        for c in [ControllerKind::Ahpf, ControllerKind::Chpf] {
+            let r = get(id, c, GainSet::Consistent);
+            let other = m(r.metrics.internal_other_rms, "other");
+            assert!(other <= 2.5, "{id:?} {c:?}: internal other {other}");
+        }
+    }
 }

@@ -80,8 +80,11 @@ pub struct Gains<T> {
     pub k_p: T,
     /// `α`, 1/s (paper: 20).
     pub alpha: T,
-    /// `γ`, 1/s: integral weight of the force errors in eq. 44 (paper: 15).
+    /// `γ`, 1/s: integral weight of the internal-force error in eq. 44 (paper: 15).
     pub gamma: T,
+    /// `γ` of the contact-force error in eq. 44, 1/s (paper: the same 15). See
+    /// [`Gains::consistent`] for why a separate value helps.
+    pub gamma_t: T,
     /// `K` (scalar × I₃), N·s/m (paper: 30).
     pub k: T,
     /// `β`, m/(N·s²): contact-force integral into the reference velocity, eq. 25 (paper: 0.001).
@@ -116,6 +119,7 @@ impl<T: RealField + Copy> Gains<T> {
             k_p: c(20.0),
             alpha: c(20.0),
             gamma: c(15.0),
+            gamma_t: c(15.0),
             k: c(30.0),
             beta: c(0.001),
             kappa: c(0.0001),
@@ -146,6 +150,28 @@ impl<T: RealField + Copy> Gains<T> {
             gamma: p.gamma * ten,
             beta: p.beta * ten,
             kappa: p.kappa * ten,
+            ..p
+        }
+    }
+}
+
+impl<T: RealField + Copy> Gains<T> {
+    /// The paper's gains made consistent at the contact equilibrium: `γ_t = 0` and `β` ×10.
+    ///
+    /// With the paper's values the two contact integrals disagree at steady contact: eq. 25
+    /// settles where `α x̃_n = β Δλ_Ft` (the tip 0.5 mm inside the surface needs
+    /// `Δλ_Ft = 10 N·s`), while eq. 44 then pushes with `γ Δλ_Ft = 150 N` for a 15 N contact.
+    /// `s` cannot vanish, `K_p s` absorbs the excess, and the adaptation integrates it for
+    /// ever: parameter drift in the directions the closed chain cannot observe, seen as
+    /// 11 N/N·m RMS of uncontrolled internal wrench in S2 and S3. With `γ_t = 0` the contact
+    /// integral acts through the reference velocity only (admittance-like), `β` ×10 keeps it as
+    /// fast, and combined with [`Sliding::ChainProjected`] the internal wrench drops to about
+    /// 1.5 (design note §3 expected about 1).
+    pub fn consistent() -> Self {
+        let p = Self::paper();
+        Self {
+            gamma_t: T::zero(),
+            beta: p.beta * T::from_subset(&10.0),
             ..p
         }
     }
@@ -549,8 +575,9 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
             ("limits.dt_max_s", cfg.limits.dt_max_s),
             ("rls.filter_tau_s", cfg.rls.filter_tau_s),
         ];
-        let non_negative: [(&'static str, T); 11] = [
+        let non_negative: [(&'static str, T); 12] = [
             ("gamma", g.gamma),
+            ("gamma_t", g.gamma_t),
             ("beta", g.beta),
             ("kappa", g.kappa),
             ("l_k", g.l_k),

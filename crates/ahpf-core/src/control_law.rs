@@ -543,7 +543,7 @@ impl<T: RealField + Copy> Controller<T> {
             &(jhat[0].transpose() * fs[0]),
             &(jhat[1].transpose() * fs[1]),
         ) * sq;
-        let tip_term = e_p - c * (dl_t + g.gamma * dl_ft);
+        let tip_term = e_p - c * (dl_t + g.gamma_t * dl_ft);
         let wt = split(&(geom.w.transpose() * tip_term));
         tau += join(
             &(jhat[0].transpose() * wt[0]),

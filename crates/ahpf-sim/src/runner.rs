@@ -57,6 +57,34 @@ pub enum GainSet {
     Paper,
     /// The paper's gains with faster integral force action (see [`Gains::tuned`]).
     Tuned,
+    /// The paper's gains made consistent at the contact equilibrium ([`Gains::consistent`]) and
+    /// the sliding variable projected onto the chain's motion space
+    /// ([`ahpf_core::config::Sliding::ChainProjected`]).
+    Consistent,
+}
+
+impl GainSet {
+    /// `"paper"`, `"tuned"`, `"consistent"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            GainSet::Paper => "paper",
+            GainSet::Tuned => "tuned",
+            GainSet::Consistent => "consistent",
+        }
+    }
+
+    /// Parses the names above (any case).
+    pub fn parse(s: &str) -> Option<Self> {
+        match s.to_ascii_lowercase().as_str() {
+            "paper" => Some(GainSet::Paper),
+            "tuned" => Some(GainSet::Tuned),
+            "consistent" => Some(GainSet::Consistent),
+            _ => None,
+        }
+    }
+
+    /// All presets.
+    pub const ALL: [GainSet; 3] = [GainSet::Paper, GainSet::Tuned, GainSet::Consistent];
 }
 
 /// The controller configuration the scenarios use by default.
@@ -64,11 +92,15 @@ pub fn default_controller_config(
     kind: ControllerKind,
     gains: GainSet,
 ) -> Result<Config<f64>, ahpf_core::ConfigError> {
-    let g = match gains {
-        GainSet::Paper => Gains::paper(),
-        GainSet::Tuned => Gains::tuned(),
-    };
-    ConfigBuilder::paper(kind.scheme()).gains(g).build()
+    let b = ConfigBuilder::paper(kind.scheme());
+    match gains {
+        GainSet::Paper => b.gains(Gains::paper()),
+        GainSet::Tuned => b.gains(Gains::tuned()),
+        GainSet::Consistent => b
+            .gains(Gains::consistent())
+            .sliding(ahpf_core::config::Sliding::ChainProjected),
+    }
+    .build()
 }
 
 /// A surface retraction (contact-loss test): between `t0_s` and `t1_s` the plant's environment

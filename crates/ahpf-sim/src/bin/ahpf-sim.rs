@@ -28,7 +28,7 @@ Runs the paper's scenarios closed-loop in the rapier2d simulator and prints the 
 Options:
   --out DIR          write one MCAP trace per run to DIR/<scenario>_<controller>.mcap
   --json             one JSON object per run and line on stdout instead of a table
-  --gains paper|tuned  controller gains (default: paper)
+  --gains paper|tuned|consistent  controller gains (default: paper)
   --substeps N       physics substeps per 1 ms control period (default: the plant's, 4)
   --raw-step         apply the trajectories' start offsets as a raw step at t = 0
                      (default: blended in over 1 s)
@@ -55,10 +55,7 @@ enum Command {
 }
 
 fn gains_name(g: GainSet) -> &'static str {
-    match g {
-        GainSet::Paper => "paper",
-        GainSet::Tuned => "tuned",
-    }
+    g.name()
 }
 
 fn parse_args(argv: &[String]) -> Result<Command, String> {
@@ -120,11 +117,9 @@ fn parse_args(argv: &[String]) -> Result<Command, String> {
             "--raw-step" => args.raw_step = true,
             "--gains" => {
                 let v = value(flag)?;
-                args.gains = match v.to_ascii_lowercase().as_str() {
-                    "paper" => GainSet::Paper,
-                    "tuned" => GainSet::Tuned,
-                    _ => return Err(format!("unknown gain set `{v}` (expected paper or tuned)")),
-                };
+                args.gains = GainSet::parse(&v).ok_or_else(|| {
+                    format!("unknown gain set `{v}` (expected paper, tuned or consistent)")
+                })?;
             }
             "--substeps" => {
                 let v = value(flag)?;
