@@ -11,7 +11,7 @@ use crate::config::{Config, ContactMass, ForceFeedforward, RtMode, Scheme, Slidi
 use crate::error::{Input, StepError};
 use crate::estimators::rls::RlsSample;
 use crate::estimators::{ComEstimator, RlsEstimator, VisionFilter, contact_force_estimate};
-use crate::grasp::GraspGeometry;
+use crate::grasp::{GraspGeometry, wrap_angle as wrap};
 use crate::pinv::damped_pinv3;
 use crate::regressors::{
     arm_dynamics_regressor, contact_regressor, internal_regressor, object_regressor,
@@ -142,19 +142,6 @@ fn split<T: RealField + Copy>(v: &Vector6<T>) -> [Vector3<T>; 2] {
 #[inline]
 fn join<T: RealField + Copy>(a: &Vector3<T>, b: &Vector3<T>) -> Vector6<T> {
     Vector6::new(a.x, a.y, a.z, b.x, b.y, b.z)
-}
-
-/// Wraps an angle to `(−π, π]`.
-#[inline]
-fn wrap<T: RealField + Copy>(a: T) -> T {
-    let two_pi = T::two_pi();
-    let mut x = a % two_pi;
-    if x > T::pi() {
-        x -= two_pi;
-    } else if x <= -T::pi() {
-        x += two_pi;
-    }
-    x
 }
 
 /// `R_t J_tᵀ` for the configured mode (see [`RtMode`]).

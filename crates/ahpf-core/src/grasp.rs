@@ -18,6 +18,19 @@ pub fn cross2<T: RealField + Copy>(a: &Vector2<T>, b: &Vector2<T>) -> T {
     a.x * b.y - a.y * b.x
 }
 
+/// Wraps an angle to `(−π, π]`, rad.
+#[inline]
+pub fn wrap_angle<T: RealField + Copy>(a: T) -> T {
+    let two_pi = T::two_pi();
+    let mut x = a % two_pi;
+    if x > T::pi() {
+        x -= two_pi;
+    } else if x <= -T::pi() {
+        x += two_pi;
+    }
+    x
+}
+
 /// Rotation matrix `R(θ)` of the plane.
 #[inline]
 pub fn rot2<T: RealField + Copy>(theta: T) -> nalgebra::Matrix2<T> {

@@ -35,7 +35,7 @@
 
 use nalgebra::{Matrix4, RealField, SMatrix, Vector2, Vector3, Vector4};
 
-use crate::grasp::{cross2, perp, rot2};
+use crate::grasp::{cross2, perp, rot2, wrap_angle as wrap};
 
 /// Configuration of the RLS identification.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -266,16 +266,4 @@ fn measured<T: RealField + Copy>(s: &RlsSample<T>) -> Vector3<T> {
         + cross2(&(s.p_e[0] - p_t), &Vector2::new(f1.x, f1.y))
         + cross2(&(s.p_e[1] - p_t), &Vector2::new(f2.x, f2.y));
     Vector3::new(f1.x + f2.x, f1.y + f2.y, moment)
-}
-
-/// Wraps an angle to `(−π, π]` (vision headings may be wrapped between samples).
-fn wrap<T: RealField + Copy>(a: T) -> T {
-    let two_pi = T::two_pi();
-    let mut x = a % two_pi;
-    if x > T::pi() {
-        x -= two_pi;
-    } else if x <= -T::pi() {
-        x += two_pi;
-    }
-    x
 }

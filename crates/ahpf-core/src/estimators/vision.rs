@@ -14,6 +14,8 @@
 
 use nalgebra::{RealField, Vector3};
 
+use crate::grasp::wrap_angle as wrap;
+
 /// State of the pose filter for the three tracked frames (grasp 1, grasp 2, tip).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct VisionFilter<T: RealField + Copy> {
@@ -23,17 +25,6 @@ pub struct VisionFilter<T: RealField + Copy> {
     last_raw: [Vector3<T>; 3],
     last_twist: [Vector3<T>; 3],
     primed: bool,
-}
-
-fn wrap<T: RealField + Copy>(a: T) -> T {
-    let two_pi = T::two_pi();
-    let mut x = a % two_pi;
-    if x > T::pi() {
-        x -= two_pi;
-    } else if x <= -T::pi() {
-        x += two_pi;
-    }
-    x
 }
 
 impl<T: RealField + Copy> Default for VisionFilter<T> {
