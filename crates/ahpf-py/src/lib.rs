@@ -1,1 +1,71 @@
-//! Python bindings: see issue 4.
+//! Python bindings of the `ahpf` controller and simulator: the native module `ahpf._ahpf`.
+//!
+//! The Python package `ahpf` (in `python/ahpf`) re-exports everything here and adds the
+//! `Trace` class, the figures and the `ahpf` command. Every entry point validates its
+//! arguments (shapes, dtypes, finiteness, option names) and raises `ValueError`/`TypeError`
+//! naming the argument; a Rust panic becomes `ahpf.InternalError`, never an abort.
+
+use pyo3::prelude::*;
+
+mod args;
+mod config;
+mod controller;
+mod convert;
+mod errors;
+mod sim;
+
+/// Panics inside the panic guard (`where_ = "guard"`) or in a worker thread with the GIL
+/// released (`"thread"`), to test that a panic reaches Python as `InternalError`.
+#[pyfunction]
+fn _test_panic(py: Python<'_>, where_: &str) -> PyResult<()> {
+    match where_ {
+        "guard" => errors::guard("_test_panic", || -> PyResult<()> { panic!("test panic") }),
+        _ => py
+            .detach(|| {
+                std::panic::catch_unwind(|| {
+                    std::thread::scope(|s| {
+                        let h = s.spawn(|| -> () { panic!("test panic in a thread") });
+                        if let Err(p) = h.join() {
+                            std::panic::resume_unwind(p);
+                        }
+                    })
+                })
+            })
+            .map_err(|p| {
+                errors::InternalError::new_err(format!(
+                    "_test_panic: Rust panic: {}",
+                    errors::panic_text(p.as_ref())
+                ))
+            }),
+    }
+}
+
+/// The native part of the `ahpf` package.
+#[pymodule]
+fn _ahpf(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_class::<controller::Controller>()?;
+    m.add_class::<controller::Surface>()?;
+    m.add_class::<sim::Scenario>()?;
+    m.add_class::<sim::Simulation>()?;
+    m.add_function(wrap_pyfunction!(sim::sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::read_mcap, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::markdown_table, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::metrics_keys, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::trace_fields, m)?)?;
+    m.add_function(wrap_pyfunction!(_test_panic, m)?)?;
+    m.add("StepError", py.get_type::<errors::StepError>())?;
+    m.add("SimulationError", py.get_type::<errors::SimulationError>())?;
+    m.add("InternalError", py.get_type::<errors::InternalError>())?;
+    m.add("GAIN_KEYS", config::GAIN_KEYS.to_vec())?;
+    m.add("GAIN_PRESETS", config::preset_names())?;
+    m.add("SPEC_KEYS", sim::SPEC_KEYS.to_vec())?;
+    m.add("ESTIMATE_KEYS", convert::STATE_KEYS.to_vec())?;
+    let cols: Vec<(&str, Vec<usize>)> = convert::COLUMNS
+        .iter()
+        .map(|(n, s)| (*n, s.to_vec()))
+        .collect();
+    m.add("TRACE_COLUMNS", cols)?;
+    Ok(())
+}

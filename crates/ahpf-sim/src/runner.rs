@@ -454,7 +454,8 @@ impl Simulation {
         let n = self.total_steps();
         let mut trace = Trace::default();
         let mut fault = None;
-        for _ in 0..n {
+        // Only the periods not yet stepped (a run may follow calls to `step`).
+        for _ in self.steps..n {
             match self.step()? {
                 Ok(s) => {
                     if let Some(sink) = sink.as_deref_mut() {

@@ -1,0 +1,358 @@
+"""Type stubs of the native module ``ahpf._ahpf`` (Rust, pyo3).
+
+Units: m, rad, s, N, N·m, kg. Poses ``(x m, y m, θ rad)``, twists ``(m/s, m/s, rad/s)``,
+wrenches ``(f_x N, f_y N, τ_z N·m)`` in world axes; arm 1 first in every pair.
+"""
+
+import os
+from typing import Any, Callable, Dict, Iterable, List, Literal, Mapping, Optional, Sequence, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+from .trace import Trace
+
+ArrayLike = npt.ArrayLike
+FloatArray = npt.NDArray[np.float64]
+PathLike = Union[str, "os.PathLike[str]"]
+SurfaceLike = Union[
+    None,
+    "Surface",
+    Tuple[Literal["none"]],
+    Tuple[Literal["flat"], ArrayLike, ArrayLike],
+    Tuple[Literal["disc"], ArrayLike, float],
+]
+GainsLike = Union[Literal["paper", "tuned", "consistent"], Mapping[str, Union[float, str]], None]
+RtLike = Union[Literal["identity", "orthogonal"], Mapping[str, Union[float, str]], None]
+
+__version__: str
+GAIN_KEYS: List[str]
+GAIN_PRESETS: List[str]
+SPEC_KEYS: List[str]
+ESTIMATE_KEYS: List[str]
+TRACE_COLUMNS: List[Tuple[str, List[int]]]
+
+class StepError(ValueError):
+    """A control step rejected its input (or broke down numerically); the controller state
+    is unchanged. ``argument`` names the offending argument (or None), ``kind`` the core
+    error (``NonFinite``, ``InvalidTimeStep``, ``JointOutOfRange``, ``GraspInconsistent``,
+    ``TipInconsistent``, ``WrenchTooLarge``, ``SurfaceUndefined``, ``PseudoinverseFailed``,
+    ``NonFiniteOutput``)."""
+
+    argument: Optional[str]
+    kind: str
+
+class SimulationError(RuntimeError):
+    """The simulated plant failed (diverged, or an internal error)."""
+
+class InternalError(RuntimeError):
+    """A Rust panic, caught: a bug. The object that raised it is no longer usable."""
+
+class Surface:
+    """A constraint surface known to the controller."""
+
+    @staticmethod
+    def none() -> "Surface":
+        """Free space: no contact-force loop."""
+    @staticmethod
+    def flat(point: ArrayLike, normal: ArrayLike) -> "Surface":
+        """Half-plane environment ``{p : normal·(p − point) < 0}``; ``point`` (2,) m on the
+        boundary, ``normal`` (2,) the unit outward normal."""
+    @staticmethod
+    def disc(centre: ArrayLike, radius: float) -> "Surface":
+        """Disc environment of ``radius`` m about ``centre`` (2,) m."""
+    @staticmethod
+    def from_line(a: float, b: float, c: float) -> "Surface":
+        """The line ``a·x + b·y = c``, environment on the side ``a·x + b·y > c``."""
+    @property
+    def kind(self) -> Literal["none", "flat", "disc"]: ...
+    @property
+    def params(self) -> Dict[str, Any]:
+        """``{}``, ``{"point", "normal"}`` or ``{"centre", "radius"}``."""
+    def at(self, p: ArrayLike) -> Optional[Tuple[float, FloatArray]]:
+        """Penetration (m, > 0 inside) and unit outward normal at tip position ``p`` (2,)."""
+
+class Controller:
+    """The AHPF (adaptive) or CHPF (every adaptation frozen) law with its state.
+
+    ``scheme``: ``"ahpf"`` or ``"chpf"``. ``gains``: a preset of ``GAIN_PRESETS``
+    (``"paper"``, the default: §5 of the paper; ``"tuned"``: force integrals ×10;
+    ``"consistent"``: γ_t = 0, β ×10 and the chain-projected sliding variable) — the same
+    configurations as ``ahpf-sim --gains`` — or a dict of overrides of ``GAIN_KEYS`` with an
+    optional ``"preset"``. ``rt``: ``"identity"`` (default) or ``"orthogonal"`` (or a
+    dict with ``delta``, ``max_angle_rad``). ``sliding``: ``"paper"`` or
+    ``"chain_projected"``. ``feedforward``: ``"measured"`` or ``"desired"``.
+    ``contact_mass``: ``"identified"``, ``"adaptive"`` or ``"fixed"``. ``limits``: a dict
+    of input-limit overrides (see :attr:`limits`). ``vision_filter``: vision low-pass time
+    constant (s) or False.
+    """
+
+    def __init__(
+        self,
+        scheme: Literal["ahpf", "chpf"] = "ahpf",
+        *,
+        gains: GainsLike = None,
+        rt: RtLike = None,
+        sliding: Optional[Literal["paper", "chain_projected"]] = None,
+        feedforward: Optional[Literal["measured", "desired"]] = None,
+        contact_mass: Optional[Literal["identified", "adaptive", "fixed"]] = None,
+        limits: Optional[Mapping[str, Any]] = None,
+        vision_filter: Union[float, bool, None] = None,
+    ) -> None: ...
+    def step(
+        self,
+        q: ArrayLike,
+        qd: ArrayLike,
+        x_e: ArrayLike,
+        xd_e: ArrayLike,
+        x_t: ArrayLike,
+        xd_t: ArrayLike,
+        f_e: ArrayLike,
+        x_td: ArrayLike,
+        xd_td: ArrayLike,
+        xdd_td: ArrayLike,
+        lambda_id: float,
+        lambda_td: float,
+        surface: SurfaceLike = None,
+        dt: float = 0.001,
+    ) -> FloatArray:
+        """One control period; returns the saturated joint torques τ (6,), N·m.
+
+        ``q`` (6,) rad, ``qd`` (6,) rad/s: encoders. ``x_e``, ``xd_e`` (2, 3): vision poses and
+        twists of the two end-effectors. ``x_t``, ``xd_t`` (3,): of the tool tip. ``f_e``
+        (2, 3): wrist wrenches each end-effector exerts on the object. ``x_td``, ``xd_td``,
+        ``xdd_td`` (3,): desired tip pose, twist, acceleration. ``lambda_id``: desired
+        squeeze force, N; ``lambda_td``: desired contact force, N. ``surface``: the known
+        constraint surface. ``dt``: time since the previous call, s.
+
+        Raises ``StepError`` on rejected input (state unchanged), ``ValueError`` for wrong
+        shapes or non-finite values, ``TypeError`` for non-real dtypes.
+        """
+    def _time_core_step(
+        self,
+        n: int,
+        q: ArrayLike,
+        qd: ArrayLike,
+        x_e: ArrayLike,
+        xd_e: ArrayLike,
+        x_t: ArrayLike,
+        xd_t: ArrayLike,
+        f_e: ArrayLike,
+        x_td: ArrayLike,
+        xd_td: ArrayLike,
+        xdd_td: ArrayLike,
+        lambda_id: float,
+        lambda_td: float,
+        surface: SurfaceLike = None,
+        dt: float = 0.001,
+    ) -> float:
+        """Mean ns per Rust step over ``n`` calls with these inputs (benchmarking only)."""
+    def reset(self) -> None:
+        """Back to the initial state."""
+    def estimates(self) -> Dict[str, Any]:
+        """Every estimate and diagnostic signal (the attributes below) as a dict."""
+    @property
+    def scheme(self) -> Literal["ahpf", "chpf"]: ...
+    @property
+    def gains(self) -> Dict[str, Any]:
+        """The gains (``GAIN_KEYS``) and ``"preset"``."""
+    @property
+    def limits(self) -> Dict[str, Any]:
+        """The input limits (the keys ``limits=`` accepts)."""
+    @property
+    def vision_filter(self) -> Optional[float]:
+        """Vision low-pass time constant, s, or None."""
+    @property
+    def tau(self) -> Optional[FloatArray]:
+        """Torques of the last successful step (6,), N·m."""
+    @property
+    def saturated(self) -> Optional[npt.NDArray[np.bool_]]:
+        """Per joint, whether the last step's torque was clipped (6,)."""
+    @property
+    def theta_k(self) -> FloatArray:
+        """θ̂_k: the six estimated link lengths, m (6,)."""
+    @property
+    def theta_d(self) -> FloatArray:
+        """θ̂_d: arm dynamics parameters per arm (2, 9)."""
+    @property
+    def theta_jod(self) -> FloatArray:
+        """θ̂_Jod = (m̂_o ϑ; Î_o ϑ) (14,)."""
+    @property
+    def theta_ft(self) -> FloatArray:
+        """θ̂_ft (7,)."""
+    @property
+    def theta_fi(self) -> FloatArray:
+        """θ̂_fI (7,)."""
+    @property
+    def com_eq19(self) -> FloatArray:
+        """COM estimate of eq. 19, world, m (2,)."""
+    @property
+    def com_rls(self) -> FloatArray:
+        """COM identified by the RLS, world, m (2,)."""
+    @property
+    def mass_rls(self) -> float:
+        """Object mass identified by the RLS, kg."""
+    @property
+    def inertia_rls(self) -> float:
+        """Object inertia identified by the RLS, kg·m²."""
+    @property
+    def mass_contact(self) -> float:
+        """Mass used by the contact-force estimator, kg."""
+    @property
+    def lambda_t_hat(self) -> float:
+        """Estimated contact force λ̂_t (eq. 15), N."""
+    @property
+    def lambda_i(self) -> float:
+        """Measured internal force λ_I (eq. 13), N."""
+    @property
+    def in_contact(self) -> bool:
+        """Whether the contact loop considered the tip in contact."""
+    @property
+    def dl_ft(self) -> float:
+        """Contact-force error integral, N·s."""
+    @property
+    def dl_fi(self) -> float:
+        """Internal-force error integral, N·s."""
+    @property
+    def s(self) -> FloatArray:
+        """Sliding variable (eq. 29), rad/s (6,)."""
+    @property
+    def qd_r(self) -> FloatArray:
+        """Reference joint rates (eq. 26), rad/s (6,)."""
+    @property
+    def xd_t_hat(self) -> FloatArray:
+        """Tip velocity estimate (eq. 17) (3,)."""
+    @property
+    def rt_jt(self) -> FloatArray:
+        """R_t J_tᵀ as used (3,)."""
+    @property
+    def com_f_hat(self) -> FloatArray:
+        """f̂ of eq. 19: COM → grasp 1, grasp 2, tip, object frame, m (3, 2)."""
+    @property
+    def steps(self) -> int:
+        """Successful steps since construction or reset()."""
+
+class Scenario:
+    """One of the paper's scenarios: ``"S1"`` free space, ``"S2"`` flat ceiling, ``"S3"``
+    disc. ``blend``: True (default, offsets blended in over 1 s), False (raw step) or a blend
+    length in s."""
+
+    def __init__(
+        self,
+        id: Literal["S1", "S2", "S3"] = "S1",
+        *,
+        blend: Union[bool, float, None] = None,
+        duration_s: Optional[float] = None,
+        hold_heading_after_s: Optional[float] = None,
+        lambda_id: Optional[float] = None,
+        lambda_td: Optional[float] = None,
+    ) -> None: ...
+    @property
+    def id(self) -> str: ...
+    @property
+    def duration_s(self) -> float: ...
+    @property
+    def lambda_id(self) -> float:
+        """Desired squeeze force, N."""
+    @property
+    def lambda_td(self) -> float:
+        """Desired contact force, N."""
+    @property
+    def has_contact(self) -> bool: ...
+    @property
+    def blend_s(self) -> Optional[float]: ...
+    @property
+    def surface(self) -> Surface: ...
+    def desired(self, t: float) -> Tuple[FloatArray, FloatArray, FloatArray]:
+        """Desired tip pose, twist, acceleration at ``t`` s, each (3,)."""
+
+class Simulation:
+    """A closed-loop simulation: plant (rapier2d), sensors and controller.
+
+    ``gains``: as :class:`Controller` (default ``"paper"``, as ``ahpf-sim``). ``substeps``: physics substeps per
+    control period (default 4). ``solver_iterations`` (default 8). ``dt_s``: control period
+    (default 0.001 s). ``blend``: as :class:`Scenario`. ``noise``: a dict of sensor settings
+    (``vision_pos_noise_m``, ``vision_angle_noise_rad``, ``vision_vel_noise``,
+    ``ft_force_noise_n``, ``ft_torque_noise_nm``, ``ft_bias`` (2, 3), ``vision_latency_steps``,
+    ``vision_dropouts`` [(t0, t1)], ``encoder_noise_rad``, ``encoder_rate_noise_rad_s``,
+    ``seed``). ``plant``: overrides of the true plant (``object_mass_kg``,
+    ``object_inertia_kgm2``, ``link_masses_kg``, ``link_inertias_kgm2``, ``link_com_m``,
+    ``contact_stiffness_n_per_m``, ``gravity_mps2``). ``retraction``: (t0 s, t1 s, distance
+    m) the surface moves away unannounced.
+    """
+
+    def __init__(
+        self,
+        scenario: Literal["S1", "S2", "S3"] = "S1",
+        controller: Literal["ahpf", "chpf"] = "ahpf",
+        *,
+        gains: GainsLike = None,
+        rt: RtLike = None,
+        sliding: Optional[str] = None,
+        feedforward: Optional[str] = None,
+        contact_mass: Optional[str] = None,
+        limits: Optional[Mapping[str, Any]] = None,
+        vision_filter: Union[float, bool, None] = None,
+        substeps: Optional[int] = None,
+        solver_iterations: Optional[int] = None,
+        dt_s: Optional[float] = None,
+        blend: Union[bool, float, None] = None,
+        duration_s: Optional[float] = None,
+        hold_heading_after_s: Optional[float] = None,
+        lambda_id: Optional[float] = None,
+        lambda_td: Optional[float] = None,
+        noise: Optional[Mapping[str, Any]] = None,
+        plant: Optional[Mapping[str, Any]] = None,
+        retraction: Optional[ArrayLike] = None,
+    ) -> None: ...
+    def step(self) -> Dict[str, Any]:
+        """One control period; the sample (``Trace`` column names). Raises ``StepError`` if
+        the controller rejects its input (plant not advanced), ``SimulationError`` if the
+        plant fails."""
+    def run(self, mcap: Optional[PathLike] = None) -> Trace:
+        """Runs to the end (after any ``step()`` calls) with the GIL released; writes an
+        MCAP trace to ``mcap`` if given."""
+    def trace(self) -> Trace:
+        """The samples of the ``step()`` calls so far."""
+    def estimates(self) -> Dict[str, Any]:
+        """The controller's estimates now (as ``Controller.estimates()``)."""
+    def plant_state(self) -> Dict[str, Any]:
+        """The plant's exact state now (``q``, ``qd``, ``x_e`` (2, 3), ``xd_e``, ``x_t``,
+        ``xd_t``, ``f_e`` (2, 3), ``com``, ``object_angle``, ``contact_force``, …)."""
+    @property
+    def time_s(self) -> float: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def total_steps(self) -> int: ...
+    @property
+    def dt_s(self) -> float: ...
+    @property
+    def scenario(self) -> Scenario: ...
+    @property
+    def controller(self) -> str: ...
+    @property
+    def info(self) -> Dict[str, Any]: ...
+
+def sweep(
+    specs: Iterable[Mapping[str, Any]],
+    threads: Optional[int] = None,
+    *,
+    keep_traces: bool = True,
+    progress: Optional[Callable[[int, int], Any]] = None,
+    on_error: Literal["raise", "return"] = "raise",
+) -> List[Any]:
+    """Runs ``Simulation(**spec).run(mcap=spec.get("mcap"))`` for every spec in parallel
+    Rust threads with the GIL released; one ``Trace`` per spec, in order."""
+
+def read_mcap(path: PathLike) -> Trace:
+    """Reads an ``ahpf-sim`` MCAP trace (tolerates truncation: ``complete`` False)."""
+
+def markdown_table(metrics: Iterable[Mapping[str, Any]]) -> str:
+    """The Markdown table of several runs, as ``ahpf-sim run --all`` prints it."""
+
+def metrics_keys() -> List[str]:
+    """The metrics' keys in ``ahpf-sim run --json`` order."""
+
+def trace_fields() -> List[str]:
+    """The Rust ``Trace``'s field names (to check the bindings)."""

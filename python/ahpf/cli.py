@@ -1,0 +1,273 @@
+"""The ``ahpf`` command.
+
+``ahpf reproduce [--out DIR] [--gains paper|tuned]`` runs the paper's three scenarios with
+both controllers (six runs, in parallel Rust threads), and writes into DIR:
+
+* ``S1_ahpf.mcap`` … ``S3_chpf.mcap`` — one MCAP trace per run (the simulator's writer;
+  open them in Foxglove, or read them back with ``ahpf.read_mcap``);
+* ``fig4_S1_free_space.png``, ``fig6_S2_flat_contact.png``, ``fig7_S2_estimates.png``,
+  ``fig9_S3_curved_contact.png`` — the paper's figures, AHPF against CHPF;
+* ``metrics.json`` — a list of six objects with exactly the keys of ``ahpf-sim run --json``;
+* ``metrics.md`` — the same as a Markdown table, with the run settings.
+
+``ahpf run`` runs one scenario; ``ahpf figures DIR`` redraws the figures from the MCAP files
+in DIR. Exit status: 0 on success, 1 if a run faulted or failed, 2 for bad arguments.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import os
+import sys
+import time
+from typing import Any, Dict, List, Optional, Sequence
+
+from . import (
+    CONTROLLERS,
+    GAIN_PRESETS,
+    SCENARIOS,
+    Simulation,
+    __version__,
+    markdown_table,
+    read_mcap,
+    sweep,
+)
+from .trace import Trace
+
+RUNS = [(s, c) for s in SCENARIOS for c in CONTROLLERS]
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"`{text}` is not a number") from None
+    if not (v > 0 and v <= 3600):
+        raise argparse.ArgumentTypeError(f"{v} is out of range (0 to 3600 s)")
+    return v
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"`{text}` is not an integer") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{v} must be >= 1")
+    return v
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--gains", choices=tuple(GAIN_PRESETS), default="paper",
+                   help="controller gain preset, as `ahpf-sim --gains` (default: paper, the "
+                        "paper's §5 values)")
+    p.add_argument("--duration", type=_positive_float, default=None, metavar="S",
+                   help="run length in seconds (default: the scenario's, 10 s; the metric window "
+                        "is [5, 10] s, so shorter runs leave most metrics empty)")
+    p.add_argument("--substeps", type=_positive_int, default=None, metavar="N",
+                   help="physics substeps per 1 ms control period (default: 4)")
+    p.add_argument("--raw-step", action="store_true",
+                   help="apply the trajectories' start offsets as a raw step at t = 0 "
+                        "(default: blended in over 1 s)")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="ahpf",
+        description="Adaptive hybrid position/force control of two planar arms: the paper's "
+                    "simulations, figures and metrics.",
+    )
+    p.add_argument("--version", action="version", version=f"ahpf {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    r = sub.add_parser("reproduce", help="all six runs (S1-S3 x AHPF/CHPF): MCAPs, figures, metrics",
+                       description="Runs S1, S2, S3 with AHPF and CHPF and writes one MCAP per "
+                                   "run, the paper's figures as PNG, metrics.md and metrics.json.")
+    r.add_argument("--out", default="out", metavar="DIR",
+                   help="output directory (default: ./out)")
+    _common(r)
+    r.add_argument("--threads", type=_positive_int, default=None, metavar="N",
+                   help="parallel runs (default: every core)")
+    r.add_argument("--dpi", type=_positive_int, default=120, help="PNG resolution (default 120)")
+    r.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    r.add_argument("--quiet", action="store_true", help="no progress bar, no table")
+
+    one = sub.add_parser("run", help="one scenario with one controller")
+    one.add_argument("--scenario", required=True, type=str.upper, choices=SCENARIOS)
+    one.add_argument("--controller", required=True, type=str.lower, choices=CONTROLLERS)
+    _common(one)
+    one.add_argument("--mcap", default=None, metavar="PATH", help="write the MCAP trace here")
+    one.add_argument("--json", action="store_true",
+                     help="print the metrics as one JSON line (as ahpf-sim run --json)")
+
+    f = sub.add_parser("figures", help="redraw the figures from the MCAP files in a directory")
+    f.add_argument("dir", metavar="DIR", help="directory with S1_ahpf.mcap … S3_chpf.mcap")
+    f.add_argument("--out", default=None, metavar="DIR", help="where to write (default: DIR)")
+    f.add_argument("--dpi", type=_positive_int, default=120)
+    return p
+
+
+def _spec(args: argparse.Namespace, scenario: str, controller: str) -> Dict[str, Any]:
+    spec: Dict[str, Any] = {"scenario": scenario, "controller": controller, "gains": args.gains}
+    if args.duration is not None:
+        spec["duration_s"] = args.duration
+    if args.substeps is not None:
+        spec["substeps"] = args.substeps
+    if args.raw_step:
+        spec["blend"] = False
+    return spec
+
+
+def _progress(total: int, desc: str, quiet: bool, unit: str = "run"):
+    if quiet:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, leave=True)
+
+
+def _metrics_md(args: argparse.Namespace, results: List[Trace], figures: List[str],
+                elapsed_s: float) -> str:
+    lines = [
+        "# AHPF vs CHPF: the paper's three scenarios",
+        "",
+        f"Generated by `ahpf reproduce` (ahpf {__version__}) on "
+        f"{datetime.datetime.now().isoformat(timespec='seconds')} in {elapsed_s:.1f} s.",
+        "",
+        f"- gains: `{args.gains}`",
+        f"- duration: {args.duration if args.duration is not None else 10.0} s per run; "
+        "metric window [5, 10] s (estimates at the last sample)",
+        f"- substeps: {args.substeps if args.substeps is not None else 4} per 1 ms period",
+        f"- start offsets: {'raw step' if args.raw_step else 'blended in over 1 s'}",
+        "- sensors: exact (no noise); plant: rapier2d-f64, penalty contact K_t = 30 kN/m",
+        "",
+        markdown_table([r.metrics for r in results]).rstrip("\n"),
+        "",
+        "Units: mm, mrad, N, N·m, s; COM/mass errors at the end of the run; `—`: not applicable "
+        "or empty window. The same numbers, unrounded, are in `metrics.json` "
+        "(keys as `ahpf-sim run --json`).",
+        "",
+    ]
+    faults = [(s, c, r.fault) for (s, c), r in zip(RUNS, results) if r.fault]
+    if faults:
+        lines += ["## Faults", ""]
+        lines += [f"- {s} {c.upper()}: at t = {f[0]:.4f} s: {f[1]}" for s, c, f in faults]
+        lines.append("")
+    lines += ["## Files", ""]
+    lines += [f"- `{s}_{c}.mcap`: trace of {s} with {c.upper()} ({len(r)} samples)"
+              for (s, c), r in zip(RUNS, results)]
+    lines += [f"- `{os.path.basename(p)}`" for p in figures]
+    lines.append("")
+    return "\n".join(lines)
+
+
+def reproduce(args: argparse.Namespace) -> int:
+    out = args.out
+    os.makedirs(out, exist_ok=True)
+    specs = []
+    for s, c in RUNS:
+        spec = _spec(args, s, c)
+        spec["mcap"] = os.path.join(out, f"{s}_{c}.mcap")
+        specs.append(spec)
+    start = time.perf_counter()
+    bar = _progress(len(specs), "simulating", args.quiet)
+
+    def progress(done: int, total: int) -> None:
+        if bar is not None:
+            bar.update(done - bar.n)
+
+    try:
+        results = sweep(specs, args.threads, progress=progress)
+    finally:
+        if bar is not None:
+            bar.close()
+    figures: List[str] = []
+    if not args.no_figures:
+        from . import figures as figs
+
+        runs = {key: r for key, r in zip(RUNS, results)}
+        fbar = None if args.quiet else _progress(len(figs.FIGURES), "figures", False, unit="figure")
+        for name in figs.FIGURES:
+            figures += figs.save_all(runs, out, dpi=args.dpi, names=[name])
+            if fbar is not None:
+                fbar.update(1)
+        if fbar is not None:
+            fbar.close()
+    elapsed = time.perf_counter() - start
+    with open(os.path.join(out, "metrics.json"), "w", encoding="utf-8") as f:
+        json.dump([r.metrics for r in results], f, indent=2)
+        f.write("\n")
+    md = _metrics_md(args, results, figures, elapsed)
+    with open(os.path.join(out, "metrics.md"), "w", encoding="utf-8") as f:
+        f.write(md)
+    failed = False
+    for (s, c), r in zip(RUNS, results):
+        if r.fault:
+            print(f"ahpf: {s}/{c}: controller fault at t = {r.fault[0]:.4f} s: {r.fault[1]}",
+                  file=sys.stderr)
+            failed = True
+    if not args.quiet:
+        print(markdown_table([r.metrics for r in results]), end="")
+        print(f"\nwrote {len(specs)} MCAP traces, {len(figures)} figures, metrics.md and "
+              f"metrics.json to {out} in {elapsed:.1f} s")
+    return 1 if failed else 0
+
+
+def run_one(args: argparse.Namespace) -> int:
+    spec = _spec(args, args.scenario, args.controller)
+    spec.pop("scenario")
+    spec.pop("controller")
+    trace = Simulation(args.scenario, args.controller, **spec).run(mcap=args.mcap)
+    if args.json:
+        print(json.dumps(trace.metrics, separators=(",", ":")))
+    else:
+        print(markdown_table([trace.metrics]), end="")
+    if trace.fault:
+        print(f"ahpf: controller fault at t = {trace.fault[0]:.4f} s: {trace.fault[1]}",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+def figures_from_dir(args: argparse.Namespace) -> int:
+    from . import figures as figs
+
+    runs = {}
+    for s, c in RUNS:
+        path = os.path.join(args.dir, f"{s}_{c}.mcap")
+        if os.path.exists(path):
+            runs[(s, c)] = read_mcap(path)
+    if not runs:
+        print(f"ahpf: no S?_ahpf.mcap / S?_chpf.mcap files in {args.dir}", file=sys.stderr)
+        return 1
+    written = figs.save_all(runs, args.out or args.dir, dpi=args.dpi)
+    for p in written:
+        print(p)
+    return 0
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Entry point of the ``ahpf`` console script."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 2
+    try:
+        if args.command == "reproduce":
+            return reproduce(args)
+        if args.command == "run":
+            return run_one(args)
+        return figures_from_dir(args)
+    except KeyboardInterrupt:
+        print("ahpf: interrupted", file=sys.stderr)
+        return 130
+    except (ValueError, OSError, RuntimeError) as e:
+        print(f"ahpf: {e}", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

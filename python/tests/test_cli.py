@@ -1,0 +1,117 @@
+"""The `ahpf` command: `reproduce` writes every file; `run --json` prints the metrics."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import ahpf
+from ahpf import cli
+from conftest import metrics_without_wall
+
+RUNS = [f"{s}_{c}" for s in ahpf.SCENARIOS for c in ahpf.CONTROLLERS]
+FIGS = ["fig4_S1_free_space", "fig6_S2_flat_contact", "fig7_S2_estimates", "fig9_S3_curved_contact"]
+
+
+def _console_script():
+    exe = Path(sys.executable).parent / ("ahpf.exe" if os.name == "nt" else "ahpf")
+    return str(exe) if exe.exists() else None
+
+
+@pytest.fixture(scope="module")
+def reproduced(tmp_path_factory):
+    out = tmp_path_factory.mktemp("repro")
+    script = _console_script()
+    cmd = [script] if script else [sys.executable, "-m", "ahpf"]
+    proc = subprocess.run(cmd + ["reproduce", "--out", str(out), "--duration", "0.4"],
+                          capture_output=True, text=True, timeout=600)
+    return out, proc
+
+
+def test_reproduce_writes_every_file(reproduced):
+    out, proc = reproduced
+    assert proc.returncode == 0, proc.stderr
+    for r in RUNS:
+        assert (out / f"{r}.mcap").stat().st_size > 1000, r
+    for f in FIGS:
+        data = (out / f"{f}.png").read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, f
+    assert (out / "metrics.md").read_text().count("| S") == 6
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert [(m["scenario"], m["controller"]) for m in metrics] == [
+        (s, c) for s in ahpf.SCENARIOS for c in ahpf.CONTROLLERS
+    ]
+    for m in metrics:
+        assert list(m) == ahpf.metrics_keys()
+    assert "simulating" in proc.stderr  # the progress bar
+
+
+def test_reproduced_traces_read_back_and_match_the_metrics(reproduced):
+    out, _ = reproduced
+    metrics = json.loads((out / "metrics.json").read_text())
+    for r, m in zip(RUNS, metrics):
+        tr = ahpf.read_mcap(out / f"{r}.mcap")
+        assert len(tr) == 400 and tr.complete
+        assert tr.metrics == m
+
+
+def test_reproduce_equals_independent_runs(reproduced):
+    out, _ = reproduced
+    metrics = json.loads((out / "metrics.json").read_text())
+    m0 = ahpf.Simulation("S2", "chpf", duration_s=0.4).run().metrics
+    assert metrics_without_wall(metrics[3]) == metrics_without_wall(m0)
+
+
+def test_figures_command_redraws_from_the_mcaps(reproduced, tmp_path):
+    out, _ = reproduced
+    assert cli.main(["figures", str(out), "--out", str(tmp_path)]) == 0
+    for f in FIGS:
+        assert (tmp_path / f"{f}.png").exists()
+
+
+def test_run_json_prints_the_metrics(capsys, tmp_path):
+    assert cli.main(["run", "--scenario", "s1", "--controller", "CHPF", "--duration", "0.2", "--json",
+                     "--mcap", str(tmp_path / "r.mcap")]) == 0
+    line = capsys.readouterr().out.strip()
+    m = json.loads(line)
+    assert list(m) == ahpf.metrics_keys()
+    py = ahpf.Simulation("S1", "chpf", duration_s=0.2).run().metrics
+    assert metrics_without_wall(m) == metrics_without_wall(py)
+    assert (tmp_path / "r.mcap").exists()
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        [],
+        ["reproduce", "--gains", "fast"],
+        ["reproduce", "--duration", "-1"],
+        ["reproduce", "--duration", "x"],
+        ["reproduce", "--threads", "0"],
+        ["run", "--scenario", "S4", "--controller", "ahpf"],
+        ["frobnicate"],
+    ],
+)
+def test_bad_arguments_exit_2(argv, capsys):
+    try:
+        rc = cli.main(argv)
+    except SystemExit as e:
+        rc = e.code
+    assert rc == 2
+
+
+def test_help_mentions_every_command(capsys):
+    with pytest.raises(SystemExit):
+        cli.main(["--help"])
+    text = capsys.readouterr().out
+    for word in ("reproduce", "run", "figures"):
+        assert word in text
+
+
+def test_figures_command_without_traces(tmp_path, capsys):
+    assert cli.main(["figures", str(tmp_path)]) == 1
