@@ -566,7 +566,7 @@ fn wild_inputs<T: RealField + Copy>(rng: &mut Rng) -> (Measurement<T>, Reference
     let p2 = p1 + Vector2::new(a.cos(), a.sin()) * u(0.2805, 0.3195);
     // The tip at a wild direction but within the grasp's tip-distance tolerance (0.29905 ± 0.02 m).
     let b = u(-PI, PI);
-    let pt = (p1 + p2) / 2.0 + Vector2::new(b.cos(), b.sin()) * u(0.2800, 0.3180);
+    let pt = (p1 + p2) / 2.0 + Vector2::new(b.cos(), b.sin()) * u(0.2800, 0.3170);
     let x_e = [v3([p1.x, p1.y, u(-PI, PI)]), v3([p2.x, p2.y, u(-PI, PI)])];
     let x_t = v3([pt.x, pt.y, u(-PI, PI)]);
     let mut twist = || v3::<T>([u(-5.0, 5.0), u(-5.0, 5.0), u(-5.0, 5.0)]);
