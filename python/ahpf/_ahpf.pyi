@@ -36,7 +36,7 @@ class StepError(ValueError):
     """A control step rejected its input (or broke down numerically); the controller state
     is unchanged. ``argument`` names the offending argument (or None), ``kind`` the core
     error (``NonFinite``, ``InvalidTimeStep``, ``JointOutOfRange``, ``GraspInconsistent``,
-    ``TipInconsistent``, ``WrenchTooLarge``, ``SurfaceUndefined``, ``PseudoinverseFailed``,
+    ``TipInconsistent``, ``WrenchTooLarge``, ``RateTooLarge``, ``SurfaceUndefined``, ``PseudoinverseFailed``,
     ``NonFiniteOutput``)."""
 
     argument: Optional[str]

@@ -415,7 +415,8 @@ def test_arbitrary_finite_inputs_give_torques_or_a_step_error(inputs, name, valu
     except ahpf.StepError as e:
         assert e.kind in {
             "NonFinite", "InvalidTimeStep", "JointOutOfRange", "GraspInconsistent",
-            "TipInconsistent", "WrenchTooLarge", "SurfaceUndefined", "PseudoinverseFailed",
+            "TipInconsistent", "WrenchTooLarge", "RateTooLarge", "SurfaceUndefined",
+            "PseudoinverseFailed",
             "NonFiniteOutput",
         }
         assert c.steps == 0

@@ -142,7 +142,10 @@ impl<T: RealField + Copy> Gains<T> {
 
     /// The paper's gains with the force loops' integral action made faster, which the paper's
     /// own values are too slow for at this plant (design note §5: the contact force still
-    /// closing a 3.6 N gap at 5 s in S2): `γ` and `β`, `κ` ×10.
+    /// closing a 3.6 N gap at 5 s in S2): `γ` (internal force), `β`, `κ` ×10. The contact
+    /// integral's torque weight `γ_t` stays at the paper's 15: at 150 it pushes with
+    /// `γ_t Δλ_Ft` ≈ 150 N at steady contact (see [`Gains::consistent`]), saturates the joints
+    /// under a 2 N F/T bias and follows a retracting surface with a 5 N over-push.
     pub fn tuned() -> Self {
         let ten = T::from_subset(&10.0);
         let p = Self::paper();
@@ -268,6 +271,12 @@ pub struct Limits<T: RealField + Copy> {
     pub joint_hi: Vector6<T>,
     /// Torque limit per joint, N·m (saturation with anti-windup; typical 100).
     pub tau_max: Vector6<T>,
+    /// Largest accepted joint rate magnitude, rad/s (typical 20).
+    pub max_joint_rate_rad_s: T,
+    /// Largest accepted vision linear speed, m/s (typical 5).
+    pub max_vision_speed_m_s: T,
+    /// Largest accepted vision angular rate, rad/s (typical 20).
+    pub max_vision_rate_rad_s: T,
     /// Largest accepted wrist force magnitude, N (typical 500).
     pub max_wrist_force_n: T,
     /// Largest accepted wrist torque magnitude, N·m (typical 100).
@@ -282,11 +291,12 @@ pub struct Limits<T: RealField + Copy> {
     /// Contact detected when `λ̂_t` exceeds this, N (typical 1). The contact-force integral
     /// only integrates in contact and decays otherwise, so it cannot wind up in free flight.
     pub contact_threshold_n: T,
-    /// The contact-force integral also integrates while the tip (by vision, against the known
-    /// surface) is within this distance of the surface, m (typical 0.002). Without it the
-    /// adaptive terms learn to hold the tip exactly on the surface path, the force loop never
-    /// sees contact and the tip never presses (a deadlock seen in S2).
-    pub contact_band_m: T,
+    /// Out of contact the contact-force integral may only build up to the value whose
+    /// reference-velocity term `β Δλ_Ft` (eq. 25) moves the tip into the surface at this
+    /// speed, m/s (typical 0.005); above it, it decays. It lets the loop find the surface
+    /// (without it the adaptive terms learn to hold the tip exactly on the surface path and the
+    /// force never builds: a deadlock seen in S2) and bounds the wind-up when contact is lost.
+    pub approach_speed_m_s: T,
     /// Decay rate of the contact-force integral out of contact, 1/s (typical 10).
     pub contact_integral_leak_per_s: T,
     /// Bound on both force-error integrals `|Δλ_F|`, N·s (typical 20).
@@ -462,13 +472,16 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
             joint_lo: Vector6::repeat(-two_pi),
             joint_hi: Vector6::repeat(two_pi),
             tau_max: Vector6::repeat(c(100.0)),
+            max_joint_rate_rad_s: c(20.0),
+            max_vision_speed_m_s: c(5.0),
+            max_vision_rate_rad_s: c(20.0),
             max_wrist_force_n: c(500.0),
             max_wrist_torque_nm: c(100.0),
             min_grasp_distance_m: c(0.01),
             grasp_distance_m: Some((c(ps::GRASP_DISTANCE_M), c(0.02))),
             tip_distance_m: Some((c(ps::TIP_DISTANCE_M), c(0.02))),
             contact_threshold_n: c(1.0),
-            contact_band_m: c(0.002),
+            approach_speed_m_s: c(0.005),
             contact_integral_leak_per_s: c(10.0),
             max_force_integral_ns: c(20.0),
         };
@@ -605,8 +618,11 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
             }
         }
         let l = &cfg.limits;
-        let lim_pos: [(&'static str, T); 7] = [
+        let lim_pos: [(&'static str, T); 10] = [
             ("limits.max_wrist_force_n", l.max_wrist_force_n),
+            ("limits.max_joint_rate_rad_s", l.max_joint_rate_rad_s),
+            ("limits.max_vision_speed_m_s", l.max_vision_speed_m_s),
+            ("limits.max_vision_rate_rad_s", l.max_vision_rate_rad_s),
             ("limits.max_wrist_torque_nm", l.max_wrist_torque_nm),
             ("limits.min_grasp_distance_m", l.min_grasp_distance_m),
             ("limits.max_force_integral_ns", l.max_force_integral_ns),
@@ -615,7 +631,7 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
                 l.contact_integral_leak_per_s,
             ),
             ("limits.contact_threshold_n", l.contact_threshold_n),
-            ("limits.contact_band_m", l.contact_band_m),
+            ("limits.approach_speed_m_s", l.approach_speed_m_s),
         ];
         for (name, v) in lim_pos {
             if !v.is_finite() {

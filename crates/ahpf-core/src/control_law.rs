@@ -283,6 +283,19 @@ impl<T: RealField + Copy> Controller<T> {
                 return Err(StepError::JointOutOfRange(j as u8));
             }
         }
+        if m.qd.iter().any(|v| v.abs() > lim.max_joint_rate_rad_s) {
+            return Err(StepError::RateTooLarge(Input::JointRates));
+        }
+        let twists = [
+            (&m.xd_e[0], Input::EndEffectorTwist(0)),
+            (&m.xd_e[1], Input::EndEffectorTwist(1)),
+            (&m.xd_t, Input::TipTwist),
+        ];
+        for (v, input) in twists {
+            if xy(v).norm() > lim.max_vision_speed_m_s || v.z.abs() > lim.max_vision_rate_rad_s {
+                return Err(StepError::RateTooLarge(input));
+            }
+        }
         for (a, f) in m.f_e.iter().enumerate() {
             if xy(f).norm() > lim.max_wrist_force_n || f.z.abs() > lim.max_wrist_torque_nm {
                 return Err(StepError::WrenchTooLarge(a as u8));
@@ -414,7 +427,6 @@ impl<T: RealField + Copy> Controller<T> {
             None => zero,
         };
         let in_contact = surf.is_some() && lambda_t_hat > lim.contact_threshold_n;
-        let near_surface = surf.is_some_and(|sp| sp.penetration_m > -lim.contact_band_m);
         let dl_t = if surf.is_some() {
             r.lambda_td - lambda_t_hat
         } else {
@@ -422,10 +434,21 @@ impl<T: RealField + Copy> Controller<T> {
         };
         let dl_i = r.lambda_id - lambda_i;
         let imax = lim.max_force_integral_ns;
-        let dl_ft = if in_contact || near_surface {
-            (state.dl_ft + dl_t * dt).max(-imax).min(imax)
+        let grown = state.dl_ft + dl_t * dt;
+        let dl_ft = if in_contact {
+            grown.max(-imax).min(imax)
         } else {
-            state.dl_ft / (T::one() + lim.contact_integral_leak_per_s * dt)
+            // Out of contact: build up only to the approach cap, decay above it.
+            let cap = if g.beta > zero {
+                (lim.approach_speed_m_s / g.beta).min(imax)
+            } else {
+                zero
+            };
+            if state.dl_ft.abs() <= cap {
+                grown.max(-cap).min(cap)
+            } else {
+                state.dl_ft / (T::one() + lim.contact_integral_leak_per_s * dt)
+            }
         };
         let dl_fi = (state.dl_fi + dl_i * dt).max(-imax).min(imax);
 
@@ -598,16 +621,24 @@ impl<T: RealField + Copy> Controller<T> {
             && finite(&est_next.theta_jod)
             && finite(&est_next.theta_ft)
             && finite(&est_next.theta_fi);
-        if !est_ok || !finite(&qdd_r) {
+        let estimators_ok = rls_next.theta().iter().all(|v| v.is_finite())
+            && com_next.f_hat.iter().all(finite)
+            && vision_next.pose.iter().all(finite);
+        if !est_ok || !estimators_ok || !finite(&qdd_r) {
             return Err(StepError::NonFiniteOutput);
         }
 
         // Commit.
-        let (dl_ft_c, dl_fi_c) = if any_sat {
-            (state.dl_ft, state.dl_fi)
-        } else {
-            (dl_ft, dl_fi)
+        // Anti-windup by conditional integration: while a joint saturates an integral may
+        // shrink but not grow (freezing it outright can lock the loop in saturation).
+        let hold = |old: T, new: T| {
+            if any_sat && new.abs() > old.abs() {
+                old
+            } else {
+                new
+            }
         };
+        let (dl_ft_c, dl_fi_c) = (hold(state.dl_ft, dl_ft), hold(state.dl_fi, dl_fi));
         state.est = est_next;
         state.com = com_next;
         state.rls = rls_next;

@@ -53,6 +53,8 @@ pub enum StepError {
     },
     /// A wrist wrench exceeds the configured limit (arm index 0 or 1).
     WrenchTooLarge(u8),
+    /// A rate exceeds its configured limit: joint rates, or a vision twist.
+    RateTooLarge(Input),
     /// The surface is ill-defined at the tip (e.g. the tip at a disc's centre) or invalid.
     SurfaceUndefined,
     /// The singular value decomposition of an arm Jacobian did not converge.
@@ -69,6 +71,7 @@ impl fmt::Display for StepError {
                 write!(f, "dt must be > 0 and <= the configured dt_max_s")
             }
             StepError::JointOutOfRange(j) => write!(f, "joint {j} is outside its configured range"),
+            StepError::RateTooLarge(i) => write!(f, "{i:?} beyond its configured rate limit"),
             StepError::GraspInconsistent { distance_m } => {
                 write!(
                     f,

@@ -560,7 +560,7 @@ both!(
 fn wild_inputs<T: RealField + Copy>(rng: &mut Rng) -> (Measurement<T>, Reference<T>, T) {
     let mut u = |lo: f64, hi: f64| rng.uniform(lo, hi);
     let q = Vector6::from_fn(|_, _| t(u(-2.0 * PI, 2.0 * PI)));
-    let qd = Vector6::from_fn(|_, _| t(u(-20.0, 20.0)));
+    let qd = Vector6::from_fn(|_, _| t(u(-19.0, 19.0)));
     let p1 = Vector2::new(u(-1.0, 1.0), u(-1.0, 1.0));
     let a = u(-PI, PI);
     let p2 = p1 + Vector2::new(a.cos(), a.sin()) * u(0.2805, 0.3195);
@@ -569,7 +569,7 @@ fn wild_inputs<T: RealField + Copy>(rng: &mut Rng) -> (Measurement<T>, Reference
     let pt = (p1 + p2) / 2.0 + Vector2::new(b.cos(), b.sin()) * u(0.2800, 0.3170);
     let x_e = [v3([p1.x, p1.y, u(-PI, PI)]), v3([p2.x, p2.y, u(-PI, PI)])];
     let x_t = v3([pt.x, pt.y, u(-PI, PI)]);
-    let mut twist = || v3::<T>([u(-5.0, 5.0), u(-5.0, 5.0), u(-5.0, 5.0)]);
+    let mut twist = || v3::<T>([u(-3.5, 3.5), u(-3.5, 3.5), u(-19.0, 19.0)]);
     let xd_e = [twist(), twist()];
     let xd_t = twist();
     let mut wrench = || v3::<T>([u(-350.0, 350.0), u(-350.0, 350.0), u(-99.0, 99.0)]);
@@ -916,7 +916,7 @@ fn check_config_limits<T: RealField + Copy>(_name: &str, _tol: f64) {
         assert_eq!(with(&|l| l.joint_hi[j] = t(f64::NAN)).err(), jb);
     }
     type LimRef<T> = fn(&mut Limits<T>) -> &mut T;
-    let fields: [(&'static str, LimRef<T>); 8] = [
+    let fields: [(&'static str, LimRef<T>); 11] = [
         ("limits.dt_max_s", |l| &mut l.dt_max_s),
         ("limits.max_wrist_force_n", |l| &mut l.max_wrist_force_n),
         ("limits.max_wrist_torque_nm", |l| &mut l.max_wrist_torque_nm),
@@ -930,7 +930,16 @@ fn check_config_limits<T: RealField + Copy>(_name: &str, _tol: f64) {
             &mut l.contact_integral_leak_per_s
         }),
         ("limits.contact_threshold_n", |l| &mut l.contact_threshold_n),
-        ("limits.contact_band_m", |l| &mut l.contact_band_m),
+        ("limits.approach_speed_m_s", |l| &mut l.approach_speed_m_s),
+        ("limits.max_joint_rate_rad_s", |l| {
+            &mut l.max_joint_rate_rad_s
+        }),
+        ("limits.max_vision_speed_m_s", |l| {
+            &mut l.max_vision_speed_m_s
+        }),
+        ("limits.max_vision_rate_rad_s", |l| {
+            &mut l.max_vision_rate_rad_s
+        }),
     ];
     for (name, field) in fields {
         assert_eq!(

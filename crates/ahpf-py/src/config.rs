@@ -162,7 +162,7 @@ fn parse_rt(obj: Option<&Bound<'_, PyAny>>) -> PyResult<Option<RtMode<f64>>> {
 }
 
 fn parse_limits(obj: &Bound<'_, PyAny>, lim: &mut Limits<f64>) -> PyResult<()> {
-    const KEYS: [&str; 13] = [
+    const KEYS: [&str; 16] = [
         "dt_max_s",
         "joint_lo",
         "joint_hi",
@@ -173,7 +173,10 @@ fn parse_limits(obj: &Bound<'_, PyAny>, lim: &mut Limits<f64>) -> PyResult<()> {
         "grasp_distance_m",
         "tip_distance_m",
         "contact_threshold_n",
-        "contact_band_m",
+        "approach_speed_m_s",
+        "max_joint_rate_rad_s",
+        "max_vision_speed_m_s",
+        "max_vision_rate_rad_s",
         "contact_integral_leak_per_s",
         "max_force_integral_ns",
     ];
@@ -205,7 +208,10 @@ fn parse_limits(obj: &Bound<'_, PyAny>, lim: &mut Limits<f64>) -> PyResult<()> {
                     "max_wrist_torque_nm" => &mut lim.max_wrist_torque_nm,
                     "min_grasp_distance_m" => &mut lim.min_grasp_distance_m,
                     "contact_threshold_n" => &mut lim.contact_threshold_n,
-                    "contact_band_m" => &mut lim.contact_band_m,
+                    "approach_speed_m_s" => &mut lim.approach_speed_m_s,
+                    "max_joint_rate_rad_s" => &mut lim.max_joint_rate_rad_s,
+                    "max_vision_speed_m_s" => &mut lim.max_vision_speed_m_s,
+                    "max_vision_rate_rad_s" => &mut lim.max_vision_rate_rad_s,
                     "contact_integral_leak_per_s" => &mut lim.contact_integral_leak_per_s,
                     _ => &mut lim.max_force_integral_ns,
                 };
@@ -236,7 +242,10 @@ pub fn limits_items(l: &Limits<f64>) -> Vec<(&'static str, Vec<f64>)> {
             l.tip_distance_m.map_or_else(Vec::new, |(d, t)| vec![d, t]),
         ),
         ("contact_threshold_n", vec![l.contact_threshold_n]),
-        ("contact_band_m", vec![l.contact_band_m]),
+        ("approach_speed_m_s", vec![l.approach_speed_m_s]),
+        ("max_joint_rate_rad_s", vec![l.max_joint_rate_rad_s]),
+        ("max_vision_speed_m_s", vec![l.max_vision_speed_m_s]),
+        ("max_vision_rate_rad_s", vec![l.max_vision_rate_rad_s]),
         (
             "contact_integral_leak_per_s",
             vec![l.contact_integral_leak_per_s],

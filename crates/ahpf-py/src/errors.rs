@@ -57,6 +57,7 @@ pub fn step_error_parts(e: &CoreStepError) -> (Option<String>, &'static str) {
         CoreStepError::GraspInconsistent { .. } => (Some("x_e".into()), "GraspInconsistent"),
         CoreStepError::TipInconsistent { .. } => (Some("x_t".into()), "TipInconsistent"),
         CoreStepError::WrenchTooLarge(a) => (Some(format!("f_e[{a}]")), "WrenchTooLarge"),
+        CoreStepError::RateTooLarge(i) => (Some(input_arg(i)), "RateTooLarge"),
         CoreStepError::SurfaceUndefined => (Some("surface".into()), "SurfaceUndefined"),
         CoreStepError::PseudoinverseFailed(_) => (Some("q".into()), "PseudoinverseFailed"),
         CoreStepError::NonFiniteOutput => (None, "NonFiniteOutput"),

@@ -1,0 +1,198 @@
+//! Soak (issue 6): 600 s of S1 with the desired heading held after 10 s and the sensor noise
+//! of `tests/faults.rs` (vision 0.1 mm / 1 mrad, 0.5 mm/s on twists, wrist F/T 0.5 N /
+//! 0.05 N·m; seed 1). Checked at every one of the 6·10⁵ control periods: no fault, every
+//! torque finite and within its limit, every estimate inside its projection box and the
+//! identified mass inside its bounds. Then the tracking over the last 100 s, `[500, 600]` s,
+//! must be within 2× that of the first steady window, `[10, 110]` s (100 s, i.e. 40 periods of
+//! S1's 2.5 s circle, starting when the heading is held): tip position RMS and internal-force
+//! RMS against the simulator's ground truth (heading RMS reported too).
+//!
+//! The samples are streamed from `Simulation::step` and the windowed metrics accumulated on
+//! the fly (a stored 600 s trace would be ~0.6 GB). Measured in release: 18 s of wall time
+//! on this 2-core machine (the simulation is ~33× faster than real time), so it runs as a
+//! normal test; `cargo test --release --test soak -- --nocapture` prints the numbers (and
+//! how far the estimates drift, bounded by the projection, between 110 s and 600 s).
+
+use std::time::Instant;
+
+use ahpf::core::config::{Bounds, ParamBounds};
+use ahpf::sim::runner::{ControllerKind, RunOptions, Simulation};
+use ahpf::sim::scenario::ScenarioId;
+use ahpf::sim::sensors::SensorConfig;
+use ahpf::sim::trace::Sample;
+
+const DURATION_S: f64 = 600.0;
+const HOLD_S: f64 = 10.0;
+const FIRST: (f64, f64) = (10.0, 110.0);
+const LAST: (f64, f64) = (500.0, 600.0);
+
+/// Sum of squares and count over one window.
+#[derive(Default)]
+struct Window {
+    tip_mm2: f64,
+    internal_n2: f64,
+    heading_mrad2: f64,
+    n: usize,
+}
+
+impl Window {
+    fn add(&mut self, s: &Sample) {
+        let (x, xd) = (s.x_t, s.x_td);
+        self.tip_mm2 += ((xd[0] - x[0]).powi(2) + (xd[1] - x[1]).powi(2)) * 1e6;
+        let h = (xd[2] - x[2] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+            - std::f64::consts::PI;
+        self.heading_mrad2 += (h * 1e3).powi(2);
+        self.internal_n2 += (s.lambda_id - s.lambda_i_true).powi(2);
+        self.n += 1;
+    }
+
+    fn rms(&self) -> (f64, f64, f64) {
+        let n = self.n as f64;
+        (
+            (self.tip_mm2 / n).sqrt(),
+            (self.internal_n2 / n).sqrt(),
+            (self.heading_mrad2 / n).sqrt(),
+        )
+    }
+}
+
+fn outside<const N: usize>(v: &[f64], b: &Bounds<f64, N>) -> Option<usize> {
+    v.iter()
+        .zip(b.lo.iter().zip(b.hi.iter()))
+        .position(|(x, (l, h))| !(l <= x && x <= h))
+}
+
+fn check_bounds(s: &Sample, b: &ParamBounds<f64>) -> Result<(), String> {
+    let parts: [(&str, Option<usize>); 6] = [
+        ("theta_k", outside(&s.theta_k, &b.theta_k)),
+        ("theta_d[0]", outside(&s.theta_d[..9], &b.theta_d[0])),
+        ("theta_d[1]", outside(&s.theta_d[9..], &b.theta_d[1])),
+        ("theta_jod", outside(&s.theta_jod, &b.theta_jod)),
+        ("theta_ft", outside(&s.theta_ft, &b.theta_ft)),
+        ("theta_fi", outside(&s.theta_fi, &b.theta_fi)),
+    ];
+    for (name, bad) in parts {
+        if let Some(i) = bad {
+            return Err(format!("t = {}: {name}[{i}] left its bounds", s.t_s));
+        }
+    }
+    let (lo, hi) = b.mass_kg;
+    if !(lo <= s.mass_rls_kg && s.mass_rls_kg <= hi) {
+        return Err(format!("t = {}: identified mass {}", s.t_s, s.mass_rls_kg));
+    }
+    Ok(())
+}
+
+/// Per estimate group, the largest relative change between two samples.
+fn drift(a: &Sample, b: &Sample) -> Vec<(&'static str, f64)> {
+    let rel = |x: &[f64], y: &[f64]| {
+        x.iter()
+            .zip(y)
+            .map(|(x, y)| (y - x).abs() / x.abs().max(1e-3))
+            .fold(0.0, f64::max)
+    };
+    vec![
+        ("theta_k", rel(&a.theta_k, &b.theta_k)),
+        ("theta_d", rel(&a.theta_d, &b.theta_d)),
+        ("theta_jod", rel(&a.theta_jod, &b.theta_jod)),
+        ("theta_ft", rel(&a.theta_ft, &b.theta_ft)),
+        ("theta_fi", rel(&a.theta_fi, &b.theta_fi)),
+    ]
+}
+
+/// How many estimates sit on a bound of their box.
+fn on_bounds(s: &Sample, b: &ParamBounds<f64>) -> usize {
+    fn count<const N: usize>(v: &[f64], b: &Bounds<f64, N>) -> usize {
+        v.iter()
+            .zip(b.lo.iter().zip(b.hi.iter()))
+            .filter(|(x, (l, h))| l < h && (*x == *l || *x == *h))
+            .count()
+    }
+    count(&s.theta_k, &b.theta_k)
+        + count(&s.theta_d[..9], &b.theta_d[0])
+        + count(&s.theta_d[9..], &b.theta_d[1])
+        + count(&s.theta_jod, &b.theta_jod)
+        + count(&s.theta_ft, &b.theta_ft)
+        + count(&s.theta_fi, &b.theta_fi)
+}
+
+#[test]
+fn soak_600_s_of_noisy_s1_keeps_estimates_bounded_and_tracking_within_2x_the_first_window() {
+    let mut o = RunOptions::new(ScenarioId::S1, ControllerKind::Ahpf).expect("options");
+    o.scenario.duration_s = DURATION_S;
+    o.scenario.hold_heading_after_s = Some(HOLD_S);
+    o.sensors = SensorConfig {
+        vision_pos_noise_m: 1e-4,
+        vision_angle_noise_rad: 1e-3,
+        vision_vel_noise: 5e-4,
+        ft_force_noise_n: 0.5,
+        ft_torque_noise_nm: 0.05,
+        seed: 1,
+        ..SensorConfig::default()
+    };
+    let bounds = *o.config.bounds();
+    let tau_max = o.config.limits().tau_max;
+    let mut sim = Simulation::new(o).expect("simulation");
+    let steps = sim.total_steps();
+    assert_eq!(steps, 600_000);
+    let (mut first, mut last) = (Window::default(), Window::default());
+    let (mut at_first_end, mut at_end) = (None, None);
+    let mut peak_tau = 0.0f64;
+    let start = Instant::now();
+    for _ in 0..steps {
+        let s = match sim.step().expect("plant") {
+            Ok(s) => s,
+            Err(e) => panic!("controller fault at t = {} s: {e:?}", sim.time_s()),
+        };
+        for (j, (t, l)) in s.tau.iter().zip(tau_max.iter()).enumerate() {
+            assert!(
+                t.is_finite() && t.abs() <= *l,
+                "t = {}: τ[{j}] = {t}",
+                s.t_s
+            );
+            peak_tau = peak_tau.max(t.abs());
+        }
+        check_bounds(&s, &bounds).unwrap_or_else(|e| panic!("{e}"));
+        let t = s.t_s;
+        if t >= FIRST.0 && t <= FIRST.1 {
+            first.add(&s);
+            at_first_end = Some(s);
+        }
+        if t >= LAST.0 && t <= LAST.1 {
+            last.add(&s);
+        }
+        at_end = Some(s);
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let (a, b) = (
+        at_first_end.expect("first window"),
+        at_end.expect("last sample"),
+    );
+    let (tip0, int0, head0) = first.rms();
+    let (tip1, int1, head1) = last.rms();
+    let drift: serde_json::Map<String, serde_json::Value> = drift(&a, &b)
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v.into()))
+        .collect();
+    let pinned = [on_bounds(&a, &bounds), on_bounds(&b, &bounds)];
+    println!(
+        "{}",
+        serde_json::json!({
+            "scenario": "S1", "controller": "ahpf", "duration_s": DURATION_S,
+            "first_window_s": FIRST, "last_window_s": LAST,
+            "tip_rms_mm": [tip0, tip1], "internal_force_rms_n": [int0, int1],
+            "heading_rms_mrad": [head0, head1], "peak_torque_nm": peak_tau,
+            "max_relative_estimate_change_110_to_600_s": drift,
+            "estimates_on_a_bound_at_110_and_600_s": pinned,
+            "mass_rls_kg": [a.mass_rls_kg, b.mass_rls_kg], "wall_s": wall,
+        })
+    );
+    assert!(
+        tip1 <= 2.0 * tip0,
+        "tip RMS {tip1} mm over {LAST:?} s vs {tip0} over {FIRST:?} s"
+    );
+    assert!(
+        int1 <= 2.0 * int0,
+        "internal-force RMS {int1} N over {LAST:?} s vs {int0} over {FIRST:?} s"
+    );
+}
