@@ -21,7 +21,7 @@ RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace --exclude ahpf-py
 
 if [ -d firmware ]; then
   step "freestanding firmware loop (no_std, no libc, no allocator)"
-  (cd firmware && cargo run --release)
+  (cd firmware && cargo run --release --locked)
 fi
 
 step "benchmarks, once each (smoke test; numbers come from full runs, never from tests)"

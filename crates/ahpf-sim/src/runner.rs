@@ -134,10 +134,10 @@ pub struct RunOptions {
 }
 
 impl RunOptions {
-    /// The paper scenario with the given controller, default gains (tuned), exact sensors.
+    /// The paper scenario with the given controller, the paper's gains, exact sensors.
     pub fn new(id: ScenarioId, controller: ControllerKind) -> Result<Self, RunError> {
         let config =
-            default_controller_config(controller, GainSet::Tuned).map_err(RunError::Config)?;
+            default_controller_config(controller, GainSet::Paper).map_err(RunError::Config)?;
         Ok(Self {
             scenario: Scenario::paper(id),
             controller,

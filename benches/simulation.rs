@@ -1,0 +1,75 @@
+//! Criterion benchmarks of the simulator (issue 5): `sim_step/S2`, one control period of the
+//! closed loop (sensors, AHPF step, rapier physics with its substeps), and `scenario/S2_ahpf`,
+//! a whole 10 s S2 run (10 000 periods, trace and metrics included; target ≤ 0.3 s).
+//!
+//! Full run (report these numbers, never assert them):
+//! `cargo bench --bench simulation -- --warm-up-time 1 --measurement-time 3`.
+//! CI smoke test: `cargo bench -- --test`.
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use ahpf::sim::{ControllerKind, RunOptions, ScenarioId, Simulation, run_scenario};
+use criterion::{Criterion, criterion_group, criterion_main};
+
+/// `sim_step/S2` walks t ∈ [2, 10) s of S2 (in contact after the approach) and rebuilds the
+/// simulation, outside the timed region, when it reaches the end.
+const FROM_STEP: usize = 2000;
+const TO_STEP: usize = 10_000;
+
+fn s2_at(step: usize) -> Simulation {
+    let opts = RunOptions::new(ScenarioId::S2, ControllerKind::Ahpf).expect("S2 options");
+    let mut sim = Simulation::new(opts).expect("S2 simulation builds");
+    for _ in 0..step {
+        sim.step()
+            .expect("plant steps")
+            .expect("controller accepts the S2 approach");
+    }
+    sim
+}
+
+fn sim_step(c: &mut Criterion) {
+    let mut g = c.benchmark_group("sim_step");
+    let mut sim = s2_at(FROM_STEP);
+    let mut k = FROM_STEP;
+    g.bench_function("S2", |b| {
+        b.iter_custom(|iters| {
+            let mut total = Duration::ZERO;
+            let mut left = iters;
+            while left > 0 {
+                if k >= TO_STEP {
+                    sim = s2_at(FROM_STEP);
+                    k = FROM_STEP;
+                }
+                let chunk = left.min((TO_STEP - k) as u64);
+                let t0 = Instant::now();
+                for _ in 0..chunk {
+                    let s = sim.step().expect("plant steps").expect("controller steps");
+                    black_box(s);
+                }
+                total += t0.elapsed();
+                k += chunk as usize;
+                left -= chunk;
+            }
+            total
+        })
+    });
+    g.finish();
+}
+
+fn scenario(c: &mut Criterion) {
+    let mut g = c.benchmark_group("scenario");
+    // One iteration is a whole 10 s run (~0.1–0.3 s): the fewest samples criterion allows.
+    g.sample_size(10);
+    g.bench_function("S2_ahpf", |b| {
+        b.iter(|| {
+            let r = run_scenario(ScenarioId::S2, ControllerKind::Ahpf).expect("S2 runs");
+            assert!(r.fault.is_none(), "S2 with AHPF faulted: {:?}", r.fault);
+            r.metrics
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, sim_step, scenario);
+criterion_main!(benches);
