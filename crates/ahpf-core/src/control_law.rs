@@ -321,7 +321,8 @@ impl<T: RealField + Copy> Controller<T> {
         Ok(())
     }
 
-    /// One control period (eqs. 15, 19–49). `dt` is the time since the previous call, s.
+    /// One control period (eqs. 15, 19–49). `dt` is the time since the previous *successful*
+    /// call, s (it scales the integrators and divides the finite differences of eq. 28).
     ///
     /// Returns the saturated joint torques, or an error that leaves `state` unchanged.
     pub fn step(
