@@ -646,7 +646,10 @@ fn the_command_line_writes_traces_and_rejects_bad_arguments() {
     assert_eq!(file.trace.len(), 200);
     assert!(file.complete);
     let info = file.info.expect("info");
-    assert_eq!(info.options["gains"], "paper", "the CLI defaults to the paper's gains");
+    assert_eq!(
+        info.options["gains"], "paper",
+        "the CLI defaults to the paper's gains"
+    );
     assert_eq!(file.metrics.expect("metrics").scenario, "S2");
 
     for bad in [
