@@ -122,6 +122,13 @@ pub fn floats_opt<const N: usize>(
     finite: bool,
 ) -> PyResult<[f64; N]> {
     debug_assert_eq!(shape.iter().product::<usize>(), N);
+    // Fast path: already a float64 array (no Python-level conversion call).
+    if let Ok(a) = obj.cast::<PyArrayDyn<f64>>() {
+        let ro = a
+            .try_readonly()
+            .map_err(|e| PyValueError::new_err(format!("argument `{name}` cannot be read: {e}")))?;
+        return copy_checked(&ro, name, shape, finite);
+    }
     let a = coerce(obj, name)?;
     let ro = a
         .try_readonly()
