@@ -5,75 +5,23 @@
 //! in f64. Errors are measured as `max |impl − oracle| / (1 + max |oracle|)`. Each property
 //! test prints its maximum error (`cargo test -- --nocapture`).
 
-use std::cell::Cell;
 use std::f64::consts::PI;
 
 use ahpf_core::kinematics::{
     ArmBase, DualArm, forward_kinematics, jacobian, jacobian_dot, kinematic_affine,
     kinematic_regressor, link_angles,
 };
-use nalgebra::{Matrix3, RealField, SMatrix, Vector2, Vector3, Vector6};
+use nalgebra::{Matrix3, RealField, SMatrix, Vector2, Vector3};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestRunner};
+
+mod common;
+use common::{fd5, run_prop, t, to64, v3, v6};
 
 // ---------------------------------------------------------------- helpers
-
-fn t<T: RealField + Copy>(x: f64) -> T {
-    T::from_subset(&x)
-}
-
-fn v3<T: RealField + Copy>(a: [f64; 3]) -> Vector3<T> {
-    Vector3::new(t(a[0]), t(a[1]), t(a[2]))
-}
-
-fn v6<T: RealField + Copy>(a: [f64; 6]) -> Vector6<T> {
-    Vector6::from_fn(|i, _| t(a[i]))
-}
-
-fn to64<T: RealField + Copy + Into<f64>, const R: usize, const C: usize>(
-    m: &SMatrix<T, R, C>,
-) -> SMatrix<f64, R, C> {
-    m.map(|x| x.into())
-}
 
 /// `max |a − b| / (1 + max |b|)`, b the oracle.
 fn rel_err<const R: usize, const C: usize>(a: &SMatrix<f64, R, C>, b: &SMatrix<f64, R, C>) -> f64 {
     (a - b).amax() / (1.0 + b.amax())
-}
-
-/// Runs `cases` random cases of `strategy`, asserting `check(value) ≤ tol`, and prints the
-/// maximum error seen.
-fn run_prop<S: Strategy>(
-    name: &str,
-    cases: u32,
-    tol: f64,
-    strategy: S,
-    check: impl Fn(S::Value) -> f64,
-) where
-    S::Value: std::fmt::Debug,
-{
-    let max = Cell::new(0.0f64);
-    let mut runner = TestRunner::new(Config {
-        cases,
-        failure_persistence: None,
-        ..Config::default()
-    });
-    let result = runner.run(&strategy, |value| {
-        let err = check(value);
-        max.set(max.get().max(err));
-        prop_assert!(
-            err.is_finite() && err <= tol,
-            "error {err:e} > tolerance {tol:e}"
-        );
-        Ok(())
-    });
-    eprintln!(
-        "{name}: max error {:.3e} (tolerance {tol:.0e}, {cases} cases)",
-        max.get()
-    );
-    if let Err(e) = result {
-        panic!("{name}: {e}");
-    }
 }
 
 /// Independent planar forward kinematics (f64): tip of the chain `Σ l_j (cos φ_j, sin φ_j)`.
@@ -86,15 +34,6 @@ fn fk_ref(px: f64, py: f64, beta: f64, l: [f64; 3], q: [f64; 3]) -> Vector3<f64>
         y += l[j] * phi.sin();
     }
     Vector3::new(x, y, phi)
-}
-
-/// Fourth-order central difference of `f` at `x0` along `dir`:
-/// `[8(f(h) − f(−h)) − (f(2h) − f(−2h))] / 12h`.
-fn fd5<const R: usize, const C: usize>(
-    h: f64,
-    f: impl Fn(f64) -> SMatrix<f64, R, C>,
-) -> SMatrix<f64, R, C> {
-    (8.0 * (f(h) - f(-h)) - (f(2.0 * h) - f(-2.0 * h))) / (12.0 * h)
 }
 
 /// Jacobian of `fk_ref` by `fd5`, column k along `e_k`.

@@ -7,7 +7,6 @@
 //! `max |impl − oracle| / (1 + max |oracle|)`; each test prints its maximum error
 //! (`cargo test -- --nocapture`).
 
-use std::cell::Cell;
 use std::f64::consts::{FRAC_1_SQRT_2, PI};
 
 use ahpf_core::kinematics::DualArm;
@@ -19,82 +18,17 @@ use ahpf_core::regressors::{
 use nalgebra::{Matrix3, RealField, SMatrix, SVector, Vector3, Vector6};
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
-use proptest::test_runner::{Config, TestRunner};
+
+mod common;
+use common::{fd5, from64, run_prop, t, to64, v3, v6};
 
 const G: f64 = 9.81;
 
 // ---------------------------------------------------------------- helpers
 
-fn t<T: RealField + Copy>(x: f64) -> T {
-    T::from_subset(&x)
-}
-
-fn v3<T: RealField + Copy>(a: [f64; 3]) -> Vector3<T> {
-    Vector3::new(t(a[0]), t(a[1]), t(a[2]))
-}
-
-fn v6<T: RealField + Copy>(a: [f64; 6]) -> Vector6<T> {
-    Vector6::from_fn(|i, _| t(a[i]))
-}
-
-fn to64<T: RealField + Copy + Into<f64>, const R: usize, const C: usize>(
-    m: &SMatrix<T, R, C>,
-) -> SMatrix<f64, R, C> {
-    m.map(|x| x.into())
-}
-
-fn from64<T: RealField + Copy, const R: usize, const C: usize>(
-    m: &SMatrix<f64, R, C>,
-) -> SMatrix<T, R, C> {
-    m.map(|x| t(x))
-}
-
 /// `max |a − b| / (1 + max |b|)`, b the oracle.
 fn rel_err<const R: usize, const C: usize>(a: &SMatrix<f64, R, C>, b: &SMatrix<f64, R, C>) -> f64 {
     (a - b).amax() / (1.0 + b.amax())
-}
-
-/// Runs `cases` random cases of `strategy`, asserting `check(value) ≤ tol`, and prints the
-/// maximum error seen.
-fn run_prop<S: Strategy>(
-    name: &str,
-    cases: u32,
-    tol: f64,
-    strategy: S,
-    check: impl Fn(S::Value) -> f64,
-) where
-    S::Value: std::fmt::Debug,
-{
-    let max = Cell::new(0.0f64);
-    let mut runner = TestRunner::new(Config {
-        cases,
-        failure_persistence: None,
-        ..Config::default()
-    });
-    let result = runner.run(&strategy, |value| {
-        let err = check(value);
-        max.set(max.get().max(err));
-        prop_assert!(
-            err.is_finite() && err <= tol,
-            "error {err:e} > tolerance {tol:e}"
-        );
-        Ok(())
-    });
-    eprintln!(
-        "{name}: max error {:.3e} (tolerance {tol:.0e}, {cases} cases)",
-        max.get()
-    );
-    if let Err(e) = result {
-        panic!("{name}: {e}");
-    }
-}
-
-/// Fourth-order central difference `[8(f(h) − f(−h)) − (f(2h) − f(−2h))] / 12h`.
-fn fd5<const R: usize, const C: usize>(
-    h: f64,
-    f: impl Fn(f64) -> SMatrix<f64, R, C>,
-) -> SMatrix<f64, R, C> {
-    (8.0 * (f(h) - f(-h)) - (f(2.0 * h) - f(-2.0 * h))) / (12.0 * h)
 }
 
 fn angles() -> impl Strategy<Value = [f64; 3]> {
@@ -351,7 +285,7 @@ both!(
 /// Minimality (`regressors.md` §1): the stacked `Y_d` over 200 random states has rank 9, and
 /// θ_d over random physical parameters spans ℝ⁹ (SVD of the 9×9 Gram matrices).
 fn check_rank<T: RealField + Copy + Into<f64>>(name: &str, _tol: f64) {
-    let mut runner = TestRunner::deterministic();
+    let mut runner = proptest::test_runner::TestRunner::deterministic();
     let strat = (beta(), angles(), rates(3.0), rates(3.0), rates(10.0));
     let mut gram = SMatrix::<f64, ARM_DYN_PARAMS, ARM_DYN_PARAMS>::zeros();
     for _ in 0..200 {

@@ -6,7 +6,7 @@
 //! Every oracle here is written without the crate's code except where said (the crate's
 //! `kinematics::jacobian`, proven by `tests/kinematics.rs`, turns EE twists into joint rates).
 
-#![allow(dead_code)]
+#![allow(dead_code, unused_macros)]
 
 use std::cell::Cell;
 use std::f64::consts::{FRAC_1_SQRT_2, PI};
