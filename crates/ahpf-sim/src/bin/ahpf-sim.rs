@@ -13,8 +13,9 @@ use std::process::ExitCode;
 
 use ahpf_sim::mcap_trace::{McapOptions, McapSink, McapSummary, RunInfo};
 use ahpf_sim::metrics::markdown_table;
+use ahpf_sim::runner::SampleSink;
 use ahpf_sim::scenario::OffsetStart;
-use ahpf_sim::{ControllerKind, GainSet, Metrics, RunOptions, ScenarioId, Simulation};
+use ahpf_sim::{ControllerKind, GainSet, Metrics, RunOptions, Sample, ScenarioId, Simulation};
 use serde_json::json;
 
 const USAGE: &str = "\
@@ -33,6 +34,7 @@ Options:
   --raw-step         apply the trajectories' start offsets as a raw step at t = 0
                      (default: blended in over 1 s)
   --duration S       run length in seconds (default: 10)
+  --progress N       with --out: report on stderr every N samples handed to the MCAP writer
   -h, --help         this help
 
 Exit status: 0 all runs finished, 1 a run faulted or failed, 2 bad arguments.";
@@ -47,6 +49,7 @@ struct Args {
     substeps: Option<usize>,
     raw_step: bool,
     duration_s: Option<f64>,
+    progress: Option<usize>,
 }
 
 enum Command {
@@ -77,6 +80,7 @@ fn parse_args(argv: &[String]) -> Result<Command, String> {
         substeps: None,
         raw_step: false,
         duration_s: None,
+        progress: None,
     };
     while let Some(arg) = it.next() {
         let (flag, inline) = match arg.split_once('=') {
@@ -115,6 +119,13 @@ fn parse_args(argv: &[String]) -> Result<Command, String> {
             "--out" => args.out = Some(PathBuf::from(value(flag)?)),
             "--json" => args.json = true,
             "--raw-step" => args.raw_step = true,
+            "--progress" => {
+                let v = value(flag)?;
+                let n: usize = v.parse().ok().filter(|n| *n > 0).ok_or_else(|| {
+                    format!("--progress takes a positive whole number, got `{v}`")
+                })?;
+                args.progress = Some(n);
+            }
             "--gains" => {
                 let v = value(flag)?;
                 args.gains = GainSet::parse(&v).ok_or_else(|| {
@@ -194,7 +205,20 @@ fn run_one(args: &Args, id: ScenarioId, controller: ControllerKind) -> Result<Ou
             let path = dir.join(format!("{}_{}.mcap", id.name(), controller.name()));
             let mut sink = McapSink::create(&path, &info, McapOptions::default())
                 .map_err(|e| format!("cannot create {}: {e}", path.display()))?;
-            let result = sim.run(Some(&mut sink)).map_err(|e| e.to_string())?;
+            let result = match args.progress {
+                Some(every) => {
+                    let label = format!("{}_{}", id.name(), controller.name());
+                    let mut p = Progress {
+                        inner: &mut sink,
+                        every,
+                        written: 0,
+                        label,
+                    };
+                    sim.run(Some(&mut p))
+                }
+                None => sim.run(Some(&mut sink)),
+            }
+            .map_err(|e| e.to_string())?;
             sink.write_metrics(&result.metrics)
                 .map_err(|e| format!("{}: {e}", path.display()))?;
             let summary = sink
@@ -212,6 +236,26 @@ fn run_one(args: &Args, id: ScenarioId, controller: ControllerKind) -> Result<Ou
         fault,
         mcap,
     })
+}
+
+/// Forwards samples to the MCAP writer and reports every `every` samples on stderr, so that a
+/// watcher (the crash-safety test) knows how much was handed to the writer.
+struct Progress<'a> {
+    inner: &'a mut McapSink,
+    every: usize,
+    written: usize,
+    label: String,
+}
+
+impl SampleSink for Progress<'_> {
+    fn write(&mut self, sample: &Sample) -> std::io::Result<()> {
+        self.inner.write(sample)?;
+        self.written += 1;
+        if self.written % self.every == 0 {
+            eprintln!("progress: {}: {} samples written", self.label, self.written);
+        }
+        Ok(())
+    }
 }
 
 fn ensure_dir(dir: &Path) -> Result<(), String> {
