@@ -251,7 +251,7 @@ impl SampleSink for Progress<'_> {
     fn write(&mut self, sample: &Sample) -> std::io::Result<()> {
         self.inner.write(sample)?;
         self.written += 1;
-        if self.written % self.every == 0 {
+        if self.written.is_multiple_of(self.every) {
             eprintln!("progress: {}: {} samples written", self.label, self.written);
         }
         Ok(())
