@@ -155,7 +155,7 @@ fn rt_jt<T: RealField + Copy>(mode: &RtMode<T>, n3: &Vector3<T>, e: &Vector3<T>)
             let c = n3.dot(e);
             let e_perp = e - n3 * c;
             let ne = e_perp.norm();
-            if !(ne > T::default_epsilon_value()) {
+            if !(ne > <T as approx::AbsDiffEq>::default_epsilon()) {
                 return *n3;
             }
             let phi = (-(c * ne) / (ne * ne + delta * delta))
@@ -165,17 +165,6 @@ fn rt_jt<T: RealField + Copy>(mode: &RtMode<T>, n3: &Vector3<T>, e: &Vector3<T>)
             let (s, co) = phi.sin_cos();
             n3 * co + e_perp * (s / ne)
         }
-    }
-}
-
-/// Machine epsilon without importing `approx` into every module.
-trait Eps {
-    fn default_epsilon_value() -> Self;
-}
-impl<T: RealField + Copy> Eps for T {
-    #[inline]
-    fn default_epsilon_value() -> Self {
-        <T as approx::AbsDiffEq>::default_epsilon()
     }
 }
 
