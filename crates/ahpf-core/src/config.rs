@@ -507,6 +507,7 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
                     filter_tau_s: c(0.01),
                     initial_covariance: c(100.0),
                     max_covariance_trace: c(1.0e4),
+                    settle_s: c(0.05),
                 },
                 vision_filter_tau_s: Some(c(0.02)),
             },
@@ -691,6 +692,9 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
         let r = &cfg.rls;
         if !(r.forgetting.is_finite() && r.forgetting > T::zero() && r.forgetting <= T::one()) {
             return Err(ConfigError::OutOfRange("rls.forgetting"));
+        }
+        if !(r.settle_s.is_finite() && r.settle_s >= T::zero()) {
+            return Err(ConfigError::OutOfRange("rls.settle_s"));
         }
         if !(r.initial_covariance.is_finite() && r.initial_covariance > T::zero()) {
             return Err(ConfigError::NotPositive("rls.initial_covariance"));

@@ -241,6 +241,7 @@ fn rls_config<T: RealField + Copy>() -> RlsConfig<T> {
         filter_tau_s: t(0.01),
         initial_covariance: t(100.0),
         max_covariance_trace: t(1.0e4),
+        settle_s: t(0.05),
     }
 }
 

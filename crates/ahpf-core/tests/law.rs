@@ -743,8 +743,9 @@ both!(
     0.0
 );
 
-/// `ParamBounds::max_tip_to_com_m` ("largest identified tip→COM distance") is validated by
-/// the builder but never applied: the COM the RLS reports wanders off under wild inputs.
+/// Regression: `ParamBounds::max_tip_to_com_m` ("largest identified tip→COM distance") was
+/// validated by the builder but never applied, and the COM the RLS reports wandered off under
+/// wild inputs. It is a projection, so it holds to rounding.
 #[test]
 fn identified_com_stays_within_max_tip_to_com_distance() {
     let ctl = controller::<f64>(Scheme::Ahpf);
@@ -757,7 +758,10 @@ fn identified_com_stays_within_max_tip_to_com_distance() {
             // The RLS works on the filtered tip pose (the vision filter's), not the raw one.
             let tip = st.vision_filter().pose[2].xy();
             let d = (st.diagnostics().com_rls - tip).norm();
-            assert!(d <= max, "step {k}: identified COM {d} m from the tip");
+            assert!(
+                d <= max * (1.0 + 1e-12),
+                "step {k}: identified COM {d} m from the tip"
+            );
         }
     }
 }

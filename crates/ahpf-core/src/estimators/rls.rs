@@ -49,6 +49,11 @@ pub struct RlsConfig<T> {
     pub initial_covariance: T,
     /// Upper bound on the covariance trace (typical 1e4).
     pub max_covariance_trace: T,
+    /// After a (re)start of the filters (first sample, contact made or lost) the rows only
+    /// prime the filters for this long before they update the fit, s (typical 0.05, five
+    /// filter time constants): a start-up sample (e.g. a wrench not yet settled) otherwise
+    /// stays in a long-memory fit for good.
+    pub settle_s: T,
 }
 
 /// What the RLS has identified, in physical form.
@@ -91,6 +96,8 @@ pub struct RlsEstimator<T: RealField + Copy> {
     y_filt: Vector3<T>,
     /// Which row set the filter holds (`Some(true)`: contact rows), `None` before the first.
     filter_mode: Option<bool>,
+    /// Time since the filters last restarted, s.
+    since_restart_s: T,
 }
 
 impl<T: RealField + Copy> RlsEstimator<T> {
@@ -112,6 +119,7 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             h_filt: SMatrix::zeros(),
             y_filt: Vector3::zeros(),
             filter_mode: None,
+            since_restart_s: T::zero(),
         }
     }
 
@@ -217,10 +225,15 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             let k = dt / (cfg.filter_tau_s + dt);
             next.h_filt += (rows - next.h_filt) * k;
             next.y_filt += (ys - next.y_filt) * k;
+            next.since_restart_s += dt;
         } else {
             next.h_filt = rows;
             next.y_filt = ys;
             next.filter_mode = Some(contact);
+            next.since_restart_s = T::zero();
+        }
+        if next.since_restart_s < cfg.settle_s {
+            return next;
         }
         let hf = next.h_filt;
         let yf = next.y_filt;
