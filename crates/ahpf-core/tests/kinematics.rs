@@ -14,6 +14,7 @@ use ahpf_core::kinematics::{
 use nalgebra::{Matrix3, RealField, SMatrix, Vector2, Vector3};
 use proptest::prelude::*;
 
+#[macro_use]
 mod common;
 use common::{fd5, run_prop, t, to64, v3, v6};
 
@@ -61,22 +62,6 @@ fn lengths() -> impl Strategy<Value = [f64; 3]> {
 }
 fn beta() -> impl Strategy<Value = f64> {
     prop::bool::ANY.prop_map(|b| if b { PI } else { 0.0 })
-}
-
-/// Instantiates `$check::<f64>` and `$check::<f32>` as `$name::f64` / `$name::f32`.
-macro_rules! both {
-    ($name:ident, $check:ident, $tol64:expr, $tol32:expr) => {
-        mod $name {
-            #[test]
-            fn f64() {
-                super::$check::<f64>(concat!(stringify!($name), "::f64"), $tol64);
-            }
-            #[test]
-            fn f32() {
-                super::$check::<f32>(concat!(stringify!($name), "::f32"), $tol32);
-            }
-        }
-    };
 }
 
 // ---------------------------------------------------------------- checks

@@ -1330,43 +1330,6 @@ fn get_bool(obj: &[(&str, J<'_>)], key: &str) -> Result<bool, McapTraceError> {
     }
 }
 
-fn zero_sample() -> Sample {
-    Sample {
-        t_s: 0.0,
-        q: [0.0; 6],
-        qd: [0.0; 6],
-        tau: [0.0; 6],
-        x_t: [0.0; 3],
-        x_td: [0.0; 3],
-        xd_t: [0.0; 3],
-        xd_td: [0.0; 3],
-        lambda_id: 0.0,
-        lambda_td: 0.0,
-        lambda_i_true: 0.0,
-        lambda_i_meas: 0.0,
-        internal_other: 0.0,
-        lambda_t_true: 0.0,
-        lambda_t_hat: 0.0,
-        penetration_m: 0.0,
-        normal: [0.0; 2],
-        in_contact: false,
-        com_true: [0.0; 2],
-        centroid_true: [0.0; 2],
-        com_eq19: [0.0; 2],
-        com_rls: [0.0; 2],
-        mass_rls_kg: 0.0,
-        theta_k: [0.0; 6],
-        theta_d: [0.0; 18],
-        theta_jod: [0.0; 14],
-        theta_ft: [0.0; 7],
-        theta_fi: [0.0; 7],
-        dl_ft: 0.0,
-        dl_fi: 0.0,
-        chain_violation_m: 0.0,
-        joints_xy: [[0.0; 2]; 8],
-    }
-}
-
 /// Fills the fields carried by data channel `k` (index into [`CHANNELS`]).
 fn decode_into(k: usize, data: &[u8], s: &mut Sample) -> Result<(), McapTraceError> {
     let o = parse_object(data)?;
@@ -1497,7 +1460,7 @@ pub fn read_trace_bytes(data: &[u8]) -> Result<TraceFile, McapTraceError> {
                     if k < 5 {
                         let entry = partial
                             .entry(header.sequence)
-                            .or_insert_with(|| (zero_sample(), 0));
+                            .or_insert_with(|| (Sample::default(), 0));
                         decode_into(k, &data, &mut entry.0)?;
                         entry.1 |= 1 << k;
                     }

@@ -5,7 +5,8 @@
 use serde::{Deserialize, Serialize};
 
 /// Every signal of one control period at time `t_s` (before the torque is applied).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+/// `Default` is the all-zero sample.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Sample {
     /// Time, s.
     pub t_s: f64,
