@@ -22,7 +22,8 @@ use ahpf_core::grasp::GraspGeometry;
 use ahpf_core::pinv::damped_pinv3;
 use ahpf_core::regressors::{arm_dynamics_regressor, object_regressor};
 use ahpf_core::{
-    ConfigBuilder, Controller, GRAVITY_M_PER_S2, Gains, Measurement, Reference, Scheme, State,
+    ConfigBuilder, Controller, Diagnostics, GRAVITY_M_PER_S2, Gains, Measurement, Reference,
+    Scheme, State,
 };
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{RealField, Vector2, Vector3};
@@ -38,6 +39,8 @@ struct Fixture<T: RealField + Copy> {
     state: State<T>,
     /// Measurement, reference and the state *before* each window sample (for the pieces).
     window: Vec<(Measurement<T>, Reference<T>, State<T>)>,
+    /// The diagnostics each window sample's step returned.
+    diagnostics: Vec<Diagnostics<T>>,
     dt: T,
 }
 
@@ -51,30 +54,33 @@ fn fixture<T: RealField + Copy>(scheme: Scheme) -> Fixture<T> {
     let mut plant = plant::Plant::s2_in_contact(plant::LAMBDA_TD / plant::K_T, plant::LAMBDA_ID)
         .expect("S2 start pose is reachable");
     let mut window = Vec::with_capacity(WINDOW);
+    let mut diagnostics = Vec::with_capacity(WINDOW);
     plant::closed_loop(
         &ctrl,
         &mut state,
         &mut plant,
         START + WINDOW,
-        |k, m, r, s| {
+        |k, m, r, s, cmd| {
             if k >= START {
                 window.push((
                     plant::measurement_as::<T>(m),
                     plant::reference_as::<T>(r),
                     *s,
                 ));
+                diagnostics.push(cmd.diagnostics);
             }
         },
     )
     .expect("S2 closed loop runs");
     assert!(
-        window.iter().all(|(_, _, s)| s.diagnostics().in_contact),
+        diagnostics.iter().all(|d| d.in_contact),
         "the bench window must be in contact"
     );
     Fixture {
         ctrl,
         state: window[0].2,
         window,
+        diagnostics,
         dt: T::from_subset(&plant::DT),
     }
 }
@@ -148,10 +154,9 @@ fn pieces(c: &mut Criterion) {
     // Arm 1's dynamics regressor with the step's q̇_r and a finite-difference q̈_r.
     let arm_in: Vec<_> = (0..n)
         .map(|i| {
-            let (m, _, s) = &f.window[i];
-            let (_, _, s_next) = &f.window[(i + 1) % n];
-            let qd_r = s_next.diagnostics().qd_r;
-            let qdd_r = (qd_r - s.diagnostics().qd_r) / plant::DT;
+            let (m, _, _) = &f.window[i];
+            let qd_r = f.diagnostics[i].qd_r;
+            let qdd_r = (qd_r - f.diagnostics[(i + n - 1) % n].qd_r) / plant::DT;
             let h = |v: &nalgebra::Vector6<f64>| Vector3::new(v[0], v[1], v[2]);
             (h(&m.q), h(&m.qd), h(&qd_r), h(&qdd_r))
         })
@@ -253,7 +258,8 @@ fn pieces(c: &mut Criterion) {
     let contact_in: Vec<_> = f
         .window
         .iter()
-        .map(|(m, _, s)| (m.f_e, s.diagnostics().mass_rls_kg))
+        .zip(&f.diagnostics)
+        .map(|((m, _, _), d)| (m.f_e, d.mass_rls_kg))
         .collect();
     let zero = Vector2::zeros();
     let mut k = 0usize;

@@ -58,7 +58,7 @@ fn fixture<T: RealField + Copy>(scheme: Scheme, preset: &str) -> Fixture<T> {
         &mut state,
         &mut plant,
         START + WINDOW,
-        |k, m, r, s| {
+        |k, m, r, s, _| {
             if k == START {
                 snapshot = Some(*s);
             }

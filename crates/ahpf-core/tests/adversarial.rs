@@ -436,15 +436,15 @@ fn check_case<T: RealField + Copy>(
                     return Err(format!("call {n}: {what} left its bounds: {e:?}"));
                 }
                 // Strict: nothing non-finite may enter the committed state (estimator states,
-                // integrals, the previous-step memory, diagnostics; the estimates are checked
-                // above in either mode).
+                // integrals, the previous-step memory) or the step's diagnostics; the
+                // estimates are checked above in either mode.
                 if strict {
-                    let text = format!("{st:?}");
+                    let text = format!("{st:?} {:?}", cmd.diagnostics);
                     if text.contains("NaN") || text.contains("inf") {
                         return Err(format!("call {n}: non-finite value committed: {text}"));
                     }
                 }
-                let d = st.diagnostics();
+                let d = &cmd.diagnostics;
                 let (lo, hi) = b.mass_kg;
                 if !(lo <= d.mass_contact_kg && d.mass_contact_kg <= hi) {
                     return Err(format!("call {n}: contact mass {:?}", d.mass_contact_kg));

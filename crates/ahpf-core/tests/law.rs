@@ -99,7 +99,7 @@ fn check_initial_torque<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {
     assert!(tau.iter().all(|x| x.is_finite()), "{tau:?}");
     assert!(cmd.saturated.iter().all(|s| !s), "{:?}", cmd.saturated);
     assert!(tau.amax() > 0.1, "the law does something: {tau:?}");
-    let lambda_i: f64 = st.diagnostics().lambda_i.into();
+    let lambda_i: f64 = cmd.diagnostics.lambda_i.into();
     let mirror = (tau.fixed_rows::<3>(0) + tau.fixed_rows::<3>(3)).amax() / tau.amax();
     // Against the f64 torque.
     let ctl64 = controller::<f64>(Scheme::Ahpf);
@@ -630,12 +630,14 @@ fn check_bounds_hold<T: RealField + Copy>(name: &str, _tol: f64) {
     let mut rng = Rng(0x5eed_0001);
     let (mut ok, mut rejected) = (0u32, std::collections::BTreeMap::<String, u32>::new());
     let mut at_bound = 0usize;
+    let mut last = None;
     for k in 0..10_000 {
         let (m, r, dt) = wild_inputs::<T>(&mut rng);
         let before = st;
         match ctl.step(&mut st, &m, &r, dt) {
             Ok(cmd) => {
                 ok += 1;
+                last = Some(cmd.diagnostics);
                 assert!(
                     cmd.tau
                         .iter()
@@ -713,7 +715,7 @@ fn check_bounds_hold<T: RealField + Copy>(name: &str, _tol: f64) {
                 b.theta_fi.hi.as_slice(),
             );
         at_bound = at_bound.max(now);
-        let d = st.diagnostics();
+        let Some(d) = last else { continue };
         let (mlo, mhi) = b.mass_kg;
         assert!(
             mlo <= d.mass_rls_kg
@@ -754,10 +756,10 @@ fn identified_com_stays_within_max_tip_to_com_distance() {
     let mut rng = Rng(0x5eed_0001);
     for k in 0..10_000 {
         let (m, r, dt) = wild_inputs::<f64>(&mut rng);
-        if ctl.step(&mut st, &m, &r, dt).is_ok() {
+        if let Ok(cmd) = ctl.step(&mut st, &m, &r, dt) {
             // The RLS works on the filtered tip pose (the vision filter's), not the raw one.
             let tip = st.vision_filter().pose[2].xy();
-            let d = (st.diagnostics().com_rls - tip).norm();
+            let d = (cmd.diagnostics.com_rls - tip).norm();
             assert!(
                 d <= max * (1.0 + 1e-12),
                 "step {k}: identified COM {d} m from the tip"

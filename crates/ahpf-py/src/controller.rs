@@ -2,7 +2,9 @@
 
 use std::time::Instant;
 
-use ahpf_core::{Command, Controller as CoreController, Measurement, Reference, Scheme, State};
+use ahpf_core::{
+    Command, Controller as CoreController, Diagnostics, Measurement, Reference, Scheme, State,
+};
 use nalgebra::{Vector3, Vector6};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::{PyTypeError, PyValueError};
@@ -40,6 +42,12 @@ fn pair(a: [f64; 6]) -> [Vector3<f64>; 2] {
 }
 
 impl Controller {
+    /// The last accepted step's diagnostics (the controller's initial ones before any).
+    fn diagnostics(&self) -> Diagnostics<f64> {
+        self.last
+            .map_or_else(|| self.ctrl.initial_diagnostics(), |c| c.diagnostics)
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn inputs(
         q: &Bound<'_, PyAny>,
@@ -267,7 +275,9 @@ impl Controller {
         let start = Instant::now();
         for _ in 0..n {
             let r = self.ctrl.step(&mut self.state, &m, &r, dt);
-            std::hint::black_box(&r);
+            if let Ok(c) = std::hint::black_box(r) {
+                self.last = Some(c);
+            }
         }
         Ok(start.elapsed().as_nanos() as f64 / n as f64)
     }
@@ -334,133 +344,133 @@ impl Controller {
 
     /// Every estimate and diagnostic signal as a dict (the same names as the attributes).
     fn estimates<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        convert::state_dict(py, &self.state)
+        convert::state_dict(py, &self.state, &self.diagnostics())
     }
 
     /// θ̂_k: the six estimated link lengths (l₁₁, l₁₂, l₁₃, l₂₁, l₂₂, l₂₃), m, (6,).
     #[getter]
     fn theta_k<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        convert::state_item(py, &self.state, "theta_k")
+        convert::state_item(py, &self.state, &self.diagnostics(), "theta_k")
     }
 
     /// θ̂_d: arm dynamics parameters per arm (lumped, regressors.md §1), (2, 9).
     #[getter]
     fn theta_d<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        convert::state_item(py, &self.state, "theta_d")
+        convert::state_item(py, &self.state, &self.diagnostics(), "theta_d")
     }
 
     /// θ̂_Jod = (m̂_o ϑ; Î_o ϑ): object dynamics parameters, (14,).
     #[getter]
     fn theta_jod<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        convert::state_item(py, &self.state, "theta_jod")
+        convert::state_item(py, &self.state, &self.diagnostics(), "theta_jod")
     }
 
     /// θ̂_ft: contact-force regressor parameters (first entry fixed at 1), (7,).
     #[getter]
     fn theta_ft<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        convert::state_item(py, &self.state, "theta_ft")
+        convert::state_item(py, &self.state, &self.diagnostics(), "theta_ft")
     }
 
     /// θ̂_fI: internal-force regressor parameters (first entry fixed at 1), (7,).
     #[getter]
     fn theta_fi<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        convert::state_item(py, &self.state, "theta_fi")
+        convert::state_item(py, &self.state, &self.diagnostics(), "theta_fi")
     }
 
     /// COM estimate of eq. 19, world frame, m, (2,).
     #[getter]
     fn com_eq19<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        convert::state_item(py, &self.state, "com_eq19")
+        convert::state_item(py, &self.state, &self.diagnostics(), "com_eq19")
     }
 
     /// COM identified by the wrist-wrench RLS, world frame, m, (2,).
     #[getter]
     fn com_rls<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        convert::state_item(py, &self.state, "com_rls")
+        convert::state_item(py, &self.state, &self.diagnostics(), "com_rls")
     }
 
     /// Object mass identified by the RLS, kg.
     #[getter]
     fn mass_rls<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        convert::state_item(py, &self.state, "mass_rls")
+        convert::state_item(py, &self.state, &self.diagnostics(), "mass_rls")
     }
 
     /// Object inertia about its COM identified by the RLS, kg·m².
     #[getter]
     fn inertia_rls<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        convert::state_item(py, &self.state, "inertia_rls")
+        convert::state_item(py, &self.state, &self.diagnostics(), "inertia_rls")
     }
 
     /// Object mass used by the contact-force estimator, kg.
     #[getter]
     fn mass_contact<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        convert::state_item(py, &self.state, "mass_contact")
+        convert::state_item(py, &self.state, &self.diagnostics(), "mass_contact")
     }
 
     /// Estimated contact force λ̂_t (eq. 15, signed; 0 in free space), N.
     #[getter]
     fn lambda_t_hat<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        convert::state_item(py, &self.state, "lambda_t_hat")
+        convert::state_item(py, &self.state, &self.diagnostics(), "lambda_t_hat")
     }
 
     /// Measured internal (squeeze) force λ_I (eq. 13), N.
     #[getter]
     fn lambda_i<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        convert::state_item(py, &self.state, "lambda_i")
+        convert::state_item(py, &self.state, &self.diagnostics(), "lambda_i")
     }
 
     /// Whether the contact-force loop considered the tip in contact.
     #[getter]
     fn in_contact<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        convert::state_item(py, &self.state, "in_contact")
+        convert::state_item(py, &self.state, &self.diagnostics(), "in_contact")
     }
 
     /// Contact-force error integral Δλ_Ft (eq. 23), N·s.
     #[getter]
     fn dl_ft<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        convert::state_item(py, &self.state, "dl_ft")
+        convert::state_item(py, &self.state, &self.diagnostics(), "dl_ft")
     }
 
     /// Internal-force error integral Δλ_FI (eq. 24), N·s.
     #[getter]
     fn dl_fi<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        convert::state_item(py, &self.state, "dl_fi")
+        convert::state_item(py, &self.state, &self.diagnostics(), "dl_fi")
     }
 
     /// Sliding variable s = q̇_r − q̇ (eq. 29) as used, rad/s, (6,).
     #[getter]
     fn s<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        convert::state_item(py, &self.state, "s")
+        convert::state_item(py, &self.state, &self.diagnostics(), "s")
     }
 
     /// Reference joint rates q̇_r (eq. 26), rad/s, (6,).
     #[getter]
     fn qd_r<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        convert::state_item(py, &self.state, "qd_r")
+        convert::state_item(py, &self.state, &self.diagnostics(), "qd_r")
     }
 
     /// Tip velocity estimate (eq. 17), (m/s, m/s, rad/s), (3,).
     #[getter]
     fn xd_t_hat<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        convert::state_item(py, &self.state, "xd_t_hat")
+        convert::state_item(py, &self.state, &self.diagnostics(), "xd_t_hat")
     }
 
     /// R_t J_tᵀ as used (zero in free space), (3,).
     #[getter]
     fn rt_jt<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        convert::state_item(py, &self.state, "rt_jt")
+        convert::state_item(py, &self.state, &self.diagnostics(), "rt_jt")
     }
 
     /// f̂ of eq. 19: COM → grasp 1, grasp 2, tip in the object frame, m, (3, 2).
     #[getter]
     fn com_f_hat<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        convert::state_item(py, &self.state, "com_f_hat")
+        convert::state_item(py, &self.state, &self.diagnostics(), "com_f_hat")
     }
 
     /// Successful steps since construction or reset().
     #[getter]
     fn steps<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        convert::state_item(py, &self.state, "steps")
+        convert::state_item(py, &self.state, &self.diagnostics(), "steps")
     }
 
     fn __repr__(&self) -> String {

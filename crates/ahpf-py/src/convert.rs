@@ -2,7 +2,7 @@
 
 pub use crate::columns::{make_trace, sample_dict, trace_columns};
 
-use ahpf_core::State;
+use ahpf_core::{Diagnostics, State};
 use ahpf_sim::metrics::{ExtraMetrics, Metrics};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1};
@@ -74,10 +74,10 @@ fn vec_py<'py>(py: Python<'py>, v: impl Iterator<Item = f64>) -> Bound<'py, PyAn
 pub fn state_item<'py>(
     py: Python<'py>,
     st: &State<f64>,
+    g: &Diagnostics<f64>,
     name: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
     let e = st.estimates();
-    let g = st.diagnostics();
     let f = |x: f64| -> PyResult<Bound<'py, PyAny>> { Ok(x.into_pyobject(py)?.into_any()) };
     Ok(match name {
         "theta_k" => vec_py(py, e.theta_k.iter().copied()),
@@ -116,10 +116,14 @@ pub fn state_item<'py>(
 }
 
 /// Every estimate and diagnostic signal as a dict keyed by [`STATE_KEYS`].
-pub fn state_dict<'py>(py: Python<'py>, st: &State<f64>) -> PyResult<Bound<'py, PyDict>> {
+pub fn state_dict<'py>(
+    py: Python<'py>,
+    st: &State<f64>,
+    g: &Diagnostics<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     for k in STATE_KEYS {
-        d.set_item(k, state_item(py, st, k)?)?;
+        d.set_item(k, state_item(py, st, g, k)?)?;
     }
     Ok(d)
 }

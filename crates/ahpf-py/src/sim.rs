@@ -227,7 +227,8 @@ impl Simulation {
 
     /// The controller's estimates and diagnostics now (see `Controller.estimates()`).
     fn estimates<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        convert::state_dict(py, self.live_ref()?.controller_state())
+        let sim = self.live_ref()?;
+        convert::state_dict(py, sim.controller_state(), sim.last_diagnostics())
     }
 
     /// The plant's exact state now: a dict of `t_s`, `q`, `qd`, `x_e` (2, 3), `xd_e` (2, 3),

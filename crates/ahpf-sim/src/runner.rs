@@ -125,6 +125,9 @@ pub struct Simulation {
     sensors: Sensors,
     controller: Controller<f64>,
     state: State<f64>,
+    /// What the last accepted step returned besides its torque (initially
+    /// [`Controller::initial_diagnostics`]).
+    diagnostics: Diagnostics<f64>,
     steps: usize,
     retracted: bool,
     /// The controller's projection-bound times at `AT_BOUND_FROM_S`.
@@ -167,12 +170,14 @@ impl Simulation {
         let sensors = Sensors::new(opts.sensors.clone());
         let controller = Controller::new(opts.config);
         let state = controller.initial_state();
+        let diagnostics = controller.initial_diagnostics();
         Ok(Self {
             opts,
             plant,
             sensors,
             controller,
             state,
+            diagnostics,
             steps: 0,
             retracted: false,
             bound_at_start: BoundTimes::zero(),
@@ -222,9 +227,15 @@ impl Simulation {
         self.plant.state()
     }
 
-    /// The controller state (estimates, diagnostics).
+    /// The controller state (estimates, estimator states, integrals).
     pub fn controller_state(&self) -> &State<f64> {
         &self.state
+    }
+
+    /// The diagnostics of the last accepted step ([`Controller::initial_diagnostics`] before
+    /// the first).
+    pub fn last_diagnostics(&self) -> &Diagnostics<f64> {
+        &self.diagnostics
     }
 
     /// Simulated time, s.
@@ -285,6 +296,7 @@ impl Simulation {
         };
         let tau: [f64; 6] = core::array::from_fn(|i| cmd.tau[i]);
         let sample = self.sample(&ps, &d, &meas, &tau, &cmd.diagnostics);
+        self.diagnostics = cmd.diagnostics;
         self.plant.step(&tau)?;
         self.steps += 1;
         Ok(Ok(sample))

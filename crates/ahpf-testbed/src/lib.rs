@@ -297,6 +297,7 @@ pub fn run<T: RealField + Copy, B: Board>(board: &mut B, name: &str) -> Result<S
     let mut squeeze = Rms::new();
     let (n, t_dir) = plant.normal_tangent();
 
+    let mut mass_rls_kg = T::from_subset(&f64::NAN);
     for k in 0..CYCLES {
         let m64 = plant.measurement();
         let r64 = s2_reference(plant.time_s());
@@ -359,6 +360,7 @@ pub fn run<T: RealField + Copy, B: Board>(board: &mut B, name: &str) -> Result<S
         if !estimates_within(&ctrl, &state) {
             bad_estimates += 1;
         }
+        mass_rls_kg = cmd.diagnostics.mass_rls_kg;
         let tau = torque_f64(&cmd.tau);
         tau_peak = tau.iter().fold(tau_peak, |a, t| a.max(t.abs()));
         if let Err(e) = plant.step(&tau, DT) {
@@ -378,16 +380,12 @@ pub fn run<T: RealField + Copy, B: Board>(board: &mut B, name: &str) -> Result<S
             normal_max = normal_max.max((n.dot(&e2) * 1e3).abs());
             heading.add(e.z * 1e3);
             contact.add(plant.contact_force_n() - LAMBDA_TD);
-            let lambda_i = state.diagnostics().lambda_i.to_subset().unwrap_or(f64::NAN);
+            let lambda_i = cmd.diagnostics.lambda_i.to_subset().unwrap_or(f64::NAN);
             squeeze.add(lambda_i - LAMBDA_ID);
         }
     }
 
-    let mass = state
-        .diagnostics()
-        .mass_rls_kg
-        .to_subset()
-        .unwrap_or(f64::NAN);
+    let mass = mass_rls_kg.to_subset().unwrap_or(f64::NAN);
     let mass_err = (mass - plant::OBJECT_MASS_KG).abs() / plant::OBJECT_MASS_KG;
     say!(
         board,

@@ -649,23 +649,31 @@ pub enum LoopError {
     Plant(usize, PlantError),
 }
 
-/// Runs `n` cycles of the S2 closed loop at [`DT`]: measure, `visit(k, m, r, state)` with the
-/// state *before* step `k`, step, apply the torque to the plant.
+/// Runs `n` cycles of the S2 closed loop at [`DT`]: measure, step, `visit(k, m, r, state,
+/// command)` with the state *before* step `k` and the command (torque and diagnostics) the
+/// step returned, apply the torque to the plant.
 pub fn closed_loop<T: RealField + Copy>(
     ctrl: &ahpf_core::Controller<T>,
     state: &mut ahpf_core::State<T>,
     plant: &mut Plant,
     n: usize,
-    mut visit: impl FnMut(usize, &Measurement<f64>, &Reference<f64>, &ahpf_core::State<T>),
+    mut visit: impl FnMut(
+        usize,
+        &Measurement<f64>,
+        &Reference<f64>,
+        &ahpf_core::State<T>,
+        &ahpf_core::Command<T>,
+    ),
 ) -> Result<(), LoopError> {
     let dt = T::from_subset(&DT);
     for k in 0..n {
         let m = plant.measurement();
         let r = s2_reference(plant.time_s());
-        visit(k, &m, &r, state);
+        let before = *state;
         let cmd = ctrl
             .step(state, &measurement_as(&m), &reference_as(&r), dt)
             .map_err(|e| LoopError::Controller(k, e))?;
+        visit(k, &m, &r, &before, &cmd);
         plant
             .step(&torque_f64(&cmd.tau), DT)
             .map_err(|e| LoopError::Plant(k, e))?;

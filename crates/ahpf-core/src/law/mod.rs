@@ -88,6 +88,36 @@ impl<T: RealField + Copy> Controller<T> {
         &self.config
     }
 
+    /// The diagnostics before any step (what a log shows at t = 0): the identified mass and
+    /// inertia at their initial guesses, every signal zero, nothing in contact. A step's own
+    /// come back in [`Command::diagnostics`]; the state does not keep them.
+    pub fn initial_diagnostics(&self) -> Diagnostics<T> {
+        let i = &self.config.initial;
+        let z3 = Vector3::zeros();
+        Diagnostics {
+            com_eq19: Vector2::zeros(),
+            com_rls: Vector2::zeros(),
+            com_used: Vector2::zeros(),
+            mass_rls_kg: i.inertial.mass_kg,
+            inertia_rls_kgm2: i.inertial.inertia_kgm2,
+            mass_contact_kg: i.inertial.mass_kg,
+            lambda_t_hat: T::zero(),
+            lambda_i: T::zero(),
+            lambda_i_vec: z3,
+            penetration_m: T::zero(),
+            in_contact: false,
+            force_terms_active: false,
+            dl_ft: T::zero(),
+            dl_fi: T::zero(),
+            dl_fi_vec: z3,
+            s: Vector6::zeros(),
+            qd_r: Vector6::zeros(),
+            xd_t_hat: z3,
+            rt_jt: z3,
+            at_bound: AtBound::default(),
+        }
+    }
+
     /// The state at t = 0: every estimate at its configured initial value.
     pub fn initial_state(&self) -> State<T> {
         let i = &self.config.initial;
@@ -108,28 +138,6 @@ impl<T: RealField + Copy> Controller<T> {
             in_contact: false,
             approach_m: T::zero(),
             prev: None,
-            diag: Diagnostics {
-                com_eq19: Vector2::zeros(),
-                com_rls: Vector2::zeros(),
-                com_used: Vector2::zeros(),
-                mass_rls_kg: i.inertial.mass_kg,
-                inertia_rls_kgm2: i.inertial.inertia_kgm2,
-                mass_contact_kg: i.inertial.mass_kg,
-                lambda_t_hat: T::zero(),
-                lambda_i: T::zero(),
-                lambda_i_vec: z3,
-                penetration_m: T::zero(),
-                in_contact: false,
-                force_terms_active: false,
-                dl_ft: T::zero(),
-                dl_fi: T::zero(),
-                dl_fi_vec: z3,
-                s: Vector6::zeros(),
-                qd_r: Vector6::zeros(),
-                xd_t_hat: z3,
-                rt_jt: z3,
-                at_bound: AtBound::default(),
-            },
             bound_time_s: BoundTimes::zero(),
             steps: 0,
         }
@@ -608,7 +616,6 @@ impl<T: RealField + Copy> Controller<T> {
             rt_jt: c,
             projector,
         });
-        state.diag = diag;
         state.bound_time_s = state.bound_time_s.add(&at_bound, dt);
         state.steps = state.steps.wrapping_add(1);
         Ok(Command {

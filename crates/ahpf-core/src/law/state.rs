@@ -161,7 +161,6 @@ pub struct State<T: RealField + Copy> {
     pub(crate) in_contact: bool,
     pub(crate) approach_m: T,
     pub(crate) prev: Option<Previous<T>>,
-    pub(crate) diag: Diagnostics<T>,
     pub(crate) bound_time_s: BoundTimes<T>,
     pub(crate) steps: u64,
 }
@@ -170,11 +169,6 @@ impl<T: RealField + Copy> State<T> {
     /// Every adaptive estimate.
     pub fn estimates(&self) -> &Estimates<T> {
         &self.est
-    }
-    /// Signals of the last successful step (also returned by [`Controller::step`](super::Controller::step) in
-    /// [`Command::diagnostics`](crate::Command::diagnostics)).
-    pub fn diagnostics(&self) -> &Diagnostics<T> {
-        &self.diag
     }
     /// The eq. 19 estimator state.
     pub fn com_estimator(&self) -> &ComEstimator<T> {
