@@ -71,6 +71,9 @@ fn variants() -> Vec<Variant> {
         v("CHPF full-wrench (fair)", Chpf, |s| {
             ConfigBuilder::preset(Preset::FullWrench, s)
         }),
+        v("CHPF full-wrench + RLS payload", Chpf, |s| {
+            ConfigBuilder::preset(Preset::FullWrench, s).identified_payload()
+        }),
     ]
 }
 

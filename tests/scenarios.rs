@@ -13,9 +13,8 @@ fn run(id: ScenarioId, c: ControllerKind, gains: GainSet) -> RunResult {
         .expect("options");
     if gains == GainSet::FullWrench {
         // The sound-law bars are judged against the accurate plant (4 substeps: joints within
-        // 1.3e-4 rad of the reference DAE, `crates/ahpf-sim/SPEED.md`). The fast default (1
-        // substep, 5e-4 rad) is itself off by more than S1's 0.05 mm tip bar allows: there S1
-        // reads 0.055 mm.
+        // 1.3e-4 rad of the reference DAE, `crates/ahpf-sim/SPEED.md`; S1's tip within 22 % of
+        // its converged reading). The default plant's S1 has its own test below.
         opts.plant.substeps = ACCURATE_SUBSTEPS;
     }
     Simulation::new(opts)
@@ -61,9 +60,6 @@ fn m(v: Option<f64>, what: &str) -> f64 {
 const GAINS: [GainSet; 4] = GainSet::ALL;
 /// Substeps of the accurate plant setting (the landed default before the speed work).
 const ACCURATE_SUBSTEPS: usize = 4;
-/// The presets whose CHPF freezes the payload estimate too (the paper's comparison); the
-/// `full-wrench` CHPF is the fair one, with the same identified mass and force loops.
-const PAPER_FAMILY: [GainSet; 3] = [GainSet::Paper, GainSet::Tuned, GainSet::Consistent];
 
 #[test]
 fn s1_ahpf_tracks_the_tip_within_0_2_mm_and_the_squeeze_within_0_5_n_and_chpf_is_5x_worse() {
@@ -106,7 +102,7 @@ fn contact_scenarios_meet_the_tangential_contact_and_internal_force_bars_and_nev
 
 #[test]
 fn chpf_is_at_least_3x_worse_in_contact_or_internal_force_in_contact_scenarios() {
-    for g in PAPER_FAMILY {
+    for g in GAINS {
         for id in [ScenarioId::S2, ScenarioId::S3] {
             let a = &get(id, ControllerKind::Ahpf, g).metrics;
             let c = &get(id, ControllerKind::Chpf, g).metrics;
@@ -210,11 +206,14 @@ fn full_wrench_controls_every_internal_direction_and_meets_the_sound_law_bars() 
     }
 }
 
-/// The fair CHPF (same detection, gating, identified mass and COM, only the paper's adaptation
-/// frozen) tracks the tip at least 10× worse: in S1, and tangentially in S2/S3. Its force
-/// errors are those of the same force loops, so they are not compared here.
+/// The fair CHPF (the same law structure, detection with hysteresis and guarded approach, but
+/// every estimate frozen at its guess and no payload identification, as the paper's CHPF) is
+/// at least 10× worse in tip tracking in S1, and in S2/S3 at least 10× worse in contact
+/// force (its guessed 0.8 m_o biases the contact estimate by ≈ 1.7 N) and in tangential
+/// tracking. With the AHPF's identified payload it would match AHPF's force errors (the
+/// ablation's "CHPF + RLS" row): the force advantage is the identification's.
 #[test]
-fn full_wrench_fair_chpf_tracks_10x_worse() {
+fn full_wrench_fair_chpf_is_10x_worse_in_tip_and_contact_force() {
     let a = &get(ScenarioId::S1, ControllerKind::Ahpf, GainSet::FullWrench).metrics;
     let c = &get(ScenarioId::S1, ControllerKind::Chpf, GainSet::FullWrench).metrics;
     assert!(
@@ -228,7 +227,35 @@ fn full_wrench_fair_chpf_tracks_10x_worse() {
             m(c.tip_tan_rms_mm, "c") >= 10.0 * m(a.tip_tan_rms_mm, "a"),
             "{id:?}: {a:?} {c:?}"
         );
+        assert!(
+            m(c.contact_force_rms_n, "c") >= 10.0 * m(a.contact_force_rms_n, "a"),
+            "{id:?}: {a:?} {c:?}"
+        );
+        // Fair: the detection keeps it out of "contact" until it touches, so it never loses
+        // contact and does not slam into the surface.
+        assert_eq!(m(c.time_out_of_contact_s, "c"), 0.0, "{id:?}: {c:?}");
     }
+}
+
+/// At the default plant resolution (2 substeps, the one `ahpf-sim run` uses) the new default
+/// law still meets S1's 0.05 mm tip bar (it reads 0.031 mm there, 0.021 at 4 substeps and
+/// 0.017 converged; at 1 substep the plant alone adds enough to read 0.055).
+#[test]
+fn full_wrench_s1_tip_within_0_05_mm_at_the_default_plant_resolution() {
+    let opts = RunOptions::new(ScenarioId::S1, ControllerKind::Ahpf)
+        .and_then(|o| o.with_gains(GainSet::FullWrench))
+        .expect("options");
+    assert_eq!(
+        opts.plant.substeps,
+        ahpf::sim::plant::DEFAULT_SUBSTEPS,
+        "the default plant"
+    );
+    let r = Simulation::new(opts)
+        .expect("simulation")
+        .run(None)
+        .expect("run");
+    assert!(r.fault.is_none(), "{:?}", r.fault);
+    assert!(m(r.metrics.tip_rms_mm, "tip") <= 0.05, "{:?}", r.metrics);
 }
 
 /// Regression: under the paper's law the two internal moments are uncontrolled and the

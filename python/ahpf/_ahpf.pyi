@@ -150,8 +150,10 @@ class Controller:
     """The AHPF (adaptive) or CHPF (every adaptation frozen) law with its state.
 
     ``scheme``: ``"ahpf"`` or ``"chpf"``. ``gains``: a preset of ``GAIN_PRESETS``
-    (``"paper"``, the default: §5 of the paper; ``"tuned"``: force integrals ×10;
-    ``"consistent"``: γ_t = 0, β ×10 and the chain-projected sliding variable) — the same
+    (``"full-wrench"``, the default: every internal direction controlled, a consistent
+    contact equilibrium, gated force terms, the identified payload; ``"paper"``: §5 of the
+    paper, its law as published; ``"tuned"``: force integrals ×10; ``"consistent"``:
+    γ_t = 0, β ×10 and the chain-projected sliding variable) — the same
     configurations as ``ahpf-sim --gains`` — or a dict of overrides of ``GAIN_KEYS`` with an
     optional ``"preset"``. ``rt``: ``"identity"`` (default) or ``"orthogonal"`` (or a
     dict with ``delta``, ``max_angle_rad``). ``sliding``: ``"paper"`` or
@@ -356,8 +358,8 @@ class Scenario:
 class Simulation:
     """A closed-loop simulation: plant (rapier2d), sensors and controller.
 
-    ``gains``: as :class:`Controller` (default ``"paper"``, as ``ahpf-sim``). ``substeps``: physics substeps per
-    control period (default 4). ``solver_iterations`` (default 8). ``dt_s``: control period
+    ``gains``: as :class:`Controller` (default ``"full-wrench"``, as ``ahpf-sim``). ``substeps``: physics
+    substeps per control period (default 2). ``solver_iterations`` (default 8). ``dt_s``: control period
     (default 0.001 s). ``blend``: as :class:`Scenario`. ``noise``: a dict of sensor settings
     (``vision_pos_noise_m``, ``vision_angle_noise_rad``, ``vision_vel_noise``,
     ``ft_force_noise_n``, ``ft_torque_noise_nm``, ``ft_bias`` (2, 3), ``vision_latency_steps``,

@@ -6,6 +6,8 @@
   contact force (true and estimated) against the set point, penetration.
 * :func:`fig7` — the estimates under AHPF in S2: θ̂_k, the COM (eq. 19 and RLS), the mass.
 * :func:`fig9` — curved contact (S3): as Fig. 6.
+* :func:`comparison` — one scenario under several presets side by side (e.g. the paper's law,
+  the new default and their CHPFs): tip, internal-force and contact-force errors.
 
 The functions build :class:`matplotlib.figure.Figure` objects directly (no pyplot, no global
 state, no display needed; ``savefig`` renders with Agg). :func:`save_all` writes the PNGs.
@@ -249,6 +251,45 @@ FIGURES = {
     "fig7_S2_estimates": (fig7, "S2"),
     "fig9_S3_curved_contact": (fig9, "S3"),
 }
+
+
+#: Colours of the presets in :func:`comparison`, in order of appearance.
+PRESET_COLORS = ("C1", "C0", "C2", "C4", "C5")
+
+
+def comparison(scenario: str, runs: Mapping[Tuple[str, str], Trace]) -> Figure:
+    """One scenario under several presets: ``runs`` maps ``(preset, controller)`` to a trace.
+
+    Panels: the tip position error (its norm in free space, the tangential component in
+    contact, log scale), the squeeze error ``λ_Id − λ_I`` and, in contact, the contact-force
+    error ``λ_td − λ_t`` (true values, the simulator's). AHPF solid, CHPF dashed, one colour
+    per preset.
+    """
+    contact = scenario != "S1"
+    presets = list(dict.fromkeys(p for p, _ in runs))
+    fig, axes = _grid(3 if contact else 2, 1, (7.5, 7.5 if contact else 5.2))
+    col = axes[:, 0]
+    tip_title = "tangential tip error" if contact else "tip position error |e|"
+    _panel(col[0], "a", tip_title, "mm")
+    _panel(col[1], "b", "internal force error $\\lambda_{Id}-\\lambda_I$", "N")
+    if contact:
+        _panel(col[2], "c", "contact force error $\\lambda_{td}-\\lambda_t$", "N")
+    for (preset, controller), t in runs.items():
+        if t is None or not len(t):
+            continue
+        st = dict(STYLE[controller])
+        st.update(color=PRESET_COLORS[presets.index(preset) % len(PRESET_COLORS)],
+                  label=f"{st['label']} {preset}")
+        if contact:
+            tip = np.abs(t.tip_error_normal_tangential[:, 1]) * 1e3
+        else:
+            tip = np.hypot(t.tip_error[:, 0], t.tip_error[:, 1]) * 1e3
+        col[0].plot(t.t_s, tip, **st)
+        col[1].plot(t.t_s, t.lambda_id - t.lambda_i_true, **st)
+        if contact:
+            col[2].plot(t.t_s, t.lambda_td - t.lambda_t_true, **st)
+    col[0].set_yscale("log")
+    return _finish(fig, axes, f"{scenario}: " + " vs ".join(presets))
 
 
 def save_all(

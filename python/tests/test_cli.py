@@ -33,43 +33,73 @@ def reproduced(tmp_path_factory):
     return out, proc
 
 
-def test_reproduce_writes_every_file(reproduced):
+def test_reproduce_writes_every_file_for_the_paper_law_and_the_default_side_by_side(reproduced):
     out, proc = reproduced
     assert proc.returncode == 0, proc.stderr
-    for r in RUNS:
-        assert (out / f"{r}.mcap").stat().st_size > 1000, r
-    for f in FIGS:
-        data = (out / f"{f}.png").read_bytes()
-        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, f
-    assert (out / "metrics.md").read_text().count("| S") == 6
-    metrics = json.loads((out / "metrics.json").read_text())
-    assert [(m["scenario"], m["controller"]) for m in metrics] == [
-        (s, c) for s in ahpf.SCENARIOS for c in ahpf.CONTROLLERS
-    ]
-    for m in metrics:
-        assert list(m) == ahpf.metrics_keys()
+    assert cli.REPRODUCED == ("paper", ahpf.DEFAULTS["gains"]) and len(cli.REPRODUCED) == 2
+    for p in cli.REPRODUCED:
+        d = out / p
+        for r in RUNS:
+            assert (d / f"{r}.mcap").stat().st_size > 1000, (p, r)
+        for f in FIGS:
+            data = (d / f"{f}.png").read_bytes()
+            assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, (p, f)
+        md = (d / "metrics.md").read_text()
+        assert md.count("| S") == 6 and f"- gains: `{p}`" in md
+        metrics = json.loads((d / "metrics.json").read_text())
+        assert [(m["scenario"], m["controller"]) for m in metrics] == [
+            (s, c) for s in ahpf.SCENARIOS for c in ahpf.CONTROLLERS
+        ]
+        for m in metrics:
+            assert list(m) == ahpf.metrics_keys()
+    for s in ahpf.SCENARIOS:
+        data = (out / f"compare_{s}.png").read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10_000, s
+    # The side-by-side table: one row per scenario, controller and preset, with the
+    # metrics of that preset's own run.
+    md = (out / "metrics.md").read_text()
+    rows = [l for l in md.splitlines() if l.startswith("| S")]
+    assert len(rows) == 12
+    s2c = json.loads((out / "paper" / "metrics.json").read_text())[3]
+    row = next(l for l in rows if l.startswith("| S2 | CHPF | paper |"))
+    assert f"{s2c['tip_rms_mm']:.4g}" in row
     assert "simulating" in proc.stderr  # the progress bar
+
+
+def test_reproduce_with_one_preset_writes_into_the_directory_itself(tmp_path):
+    assert cli.main(["reproduce", "--out", str(tmp_path), "--gains", "paper", "--duration", "0.05",
+                     "--no-figures", "--quiet"]) == 0
+    assert (tmp_path / "S1_ahpf.mcap").exists() and not (tmp_path / "paper").exists()
+    assert not list(tmp_path.glob("compare_*.png"))
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert len(metrics) == 6
 
 
 def test_reproduced_traces_read_back_and_match_the_metrics(reproduced):
     out, _ = reproduced
-    metrics = json.loads((out / "metrics.json").read_text())
-    for r, m in zip(RUNS, metrics):
-        tr = ahpf.read_mcap(out / f"{r}.mcap")
-        assert len(tr) == 400 and tr.complete
-        assert tr.metrics == m
+    for p in cli.REPRODUCED:
+        metrics = json.loads((out / p / "metrics.json").read_text())
+        for r, m in zip(RUNS, metrics):
+            tr = ahpf.read_mcap(out / p / f"{r}.mcap")
+            assert len(tr) == 400 and tr.complete
+            assert tr.metrics == m
 
 
 def test_reproduce_equals_independent_runs(reproduced):
     out, _ = reproduced
-    metrics = json.loads((out / "metrics.json").read_text())
+    for p in cli.REPRODUCED:
+        metrics = json.loads((out / p / "metrics.json").read_text())
+        m0 = ahpf.Simulation("S2", "chpf", gains=p, duration_s=0.4).run().metrics
+        assert metrics_without_wall(metrics[3]) == metrics_without_wall(m0)
+    # The default is the default law.
     m0 = ahpf.Simulation("S2", "chpf", duration_s=0.4).run().metrics
-    assert metrics_without_wall(metrics[3]) == metrics_without_wall(m0)
+    m1 = json.loads((out / ahpf.DEFAULTS["gains"] / "metrics.json").read_text())[3]
+    assert metrics_without_wall(m1) == metrics_without_wall(m0)
 
 
 def test_figures_command_redraws_from_the_mcaps(reproduced, tmp_path):
     out, _ = reproduced
-    assert cli.main(["figures", str(out), "--out", str(tmp_path)]) == 0
+    assert cli.main(["figures", str(out / "paper"), "--out", str(tmp_path)]) == 0
     for f in FIGS:
         assert (tmp_path / f"{f}.png").exists()
 

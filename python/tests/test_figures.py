@@ -107,3 +107,31 @@ def test_a_figure_without_plant_info_uses_the_paper_system(runs):
     bare = ahpf.Trace(a.columns)
     lines = figures.fig7(bare).get_axes()[0].get_lines()
     assert [float(l.get_ydata()[0]) for l in lines[6:]] == ahpf.PAPER_SYSTEM["link_lengths_m"]
+
+
+def test_comparison_plots_every_preset_and_controller_with_its_own_signals(runs):
+    # Two "presets" (the same traces twice is enough to check the wiring: labels, colours,
+    # panels, the plotted data).
+    two = {(p, c): runs[("S2", c)] for p in ("paper", "full-wrench") for c in ahpf.CONTROLLERS}
+    axes = figures.comparison("S2", two).get_axes()
+    assert len(axes) == 3
+    labels = [l.get_label() for l in axes[0].get_lines()]
+    assert labels == ["AHPF paper", "CHPF paper", "AHPF full-wrench", "CHPF full-wrench"]
+    a = runs[("S2", "ahpf")]
+    tan = _line(axes[0], "AHPF full-wrench")
+    assert np.allclose(tan.get_ydata(), np.abs(a.tip_error_normal_tangential[:, 1]) * 1e3)
+    assert np.allclose(_line(axes[1], "CHPF paper").get_ydata(),
+                       runs[("S2", "chpf")].lambda_id - runs[("S2", "chpf")].lambda_i_true)
+    assert np.allclose(_line(axes[2], "AHPF paper").get_ydata(), a.lambda_td - a.lambda_t_true)
+    # One colour per preset, AHPF solid and CHPF dashed.
+    assert _line(axes[0], "AHPF paper").get_color() == _line(axes[0], "CHPF paper").get_color()
+    assert _line(axes[0], "AHPF paper").get_color() != _line(axes[0], "AHPF full-wrench").get_color()
+    assert _line(axes[0], "CHPF paper").get_linestyle() == "--"
+    assert axes[0].get_yscale() == "log"
+    # Free space: no contact panel, and the tip panel is the error norm.
+    s1 = {(p, c): runs[("S1", c)] for p in ("paper",) for c in ahpf.CONTROLLERS}
+    axes = figures.comparison("S1", s1).get_axes()
+    assert len(axes) == 2
+    t = runs[("S1", "ahpf")]
+    assert np.allclose(_line(axes[0], "AHPF paper").get_ydata(),
+                       np.hypot(t.tip_error[:, 0], t.tip_error[:, 1]) * 1e3)

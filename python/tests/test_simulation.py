@@ -27,7 +27,7 @@ def test_run_returns_a_trace_with_numpy_columns_and_metrics():
     assert tr.extra["all_finite"] is True
     assert tr.fault is None and tr.complete
     assert tr.scenario == "S2" and tr.controller == "ahpf"
-    assert tr.info["options"]["gains"] == "paper"
+    assert tr.info["options"]["gains"] == ahpf.DEFAULTS["gains"] == "full-wrench"
     assert tr.tip_error.shape == (500, 3)
 
 
@@ -35,20 +35,25 @@ def test_trace_columns_match_the_rust_trace():
     assert set(ahpf.COLUMNS) == set(ahpf._ahpf.trace_fields())
 
 
-#: Measured at 5317b23 (S1, AHPF, paper gains, 10 s, metric window [5, 10] s, the plant's
-#: default 1 substep; 0.0215 mm / 0.155 N at 4 substeps before 46dfe38): the tip RMS error
-#: and the internal-force RMS error. The bounds below are these figures with a 50 % margin,
-#: so a regression of the law or the plant fails the test.
-S1_AHPF_TIP_RMS_MM = 0.0457
-S1_AHPF_INTERNAL_RMS_N = 0.142
+#: Measured on this VM (S1, AHPF, 10 s, metric window [5, 10] s, the plant's default 2
+#: substeps): the tip RMS error and the internal-force RMS error of the default law and of the
+#: paper's (at 1 substep the paper's read 0.0457 mm / 0.142 N, at 4 substeps 0.0215 mm /
+#: 0.155 N). The bounds below are these figures with a 50 % margin, so a regression of the
+#: law or the plant fails the test.
+S1_AHPF_MEASURED = {
+    "full-wrench": (0.0306, 0.0147),
+    "paper": (0.0280, 0.150),
+}
 
 
-def test_full_run_meets_the_measured_figures():
-    tr = ahpf.Simulation("S1", "ahpf").run()
+@pytest.mark.parametrize("gains", sorted(S1_AHPF_MEASURED))
+def test_full_run_meets_the_measured_figures(gains):
+    tip_mm, internal_n = S1_AHPF_MEASURED[gains]
+    tr = ahpf.Simulation("S1", "ahpf", gains=gains).run()
     m = tr.metrics
     assert len(tr) == 10_000
-    assert m["tip_rms_mm"] < 1.5 * S1_AHPF_TIP_RMS_MM, m["tip_rms_mm"]
-    assert m["internal_force_rms_n"] < 1.5 * S1_AHPF_INTERNAL_RMS_N, m["internal_force_rms_n"]
+    assert m["tip_rms_mm"] < 1.5 * tip_mm, m["tip_rms_mm"]
+    assert m["internal_force_rms_n"] < 1.5 * internal_n, m["internal_force_rms_n"]
     assert m["tip_tan_rms_mm"] is None  # no contact in S1
 
 
@@ -92,9 +97,9 @@ def test_cli_options_map_to_the_same_run(ahpf_sim_bin):
 
 def test_a_faulting_run_matches_the_cli(ahpf_sim_bin):
     """The raw start step: the run faults out; same metrics and fault as the CLI's."""
-    py = ahpf.Simulation("S1", "ahpf", blend=False, duration_s=2).run()
+    py = ahpf.Simulation("S1", "ahpf", gains="paper", blend=False, duration_s=2).run()
     if ahpf_sim_bin is None:
-        other = ahpf.Simulation("S1", "ahpf", blend=False, duration_s=2).run()
+        other = ahpf.Simulation("S1", "ahpf", gains="paper", blend=False, duration_s=2).run()
         assert metrics_without_wall(py.metrics) == metrics_without_wall(other.metrics)
         assert py.fault == other.fault
         return

@@ -333,6 +333,10 @@ impl SystemParams {
     }
 }
 
+/// rapier pipeline steps per 1 ms control period by default (see [`PlantConfig::substeps`]
+/// for the accuracy and cost of each setting).
+pub const DEFAULT_SUBSTEPS: usize = 2;
+
 /// Plant configuration.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlantConfig {
@@ -342,17 +346,20 @@ pub struct PlantConfig {
     pub environment: Environment,
     /// Control period: one [`Plant::step`] advances this much, s (default 1e-3).
     pub dt_s: f64,
-    /// rapier pipeline steps per control period (default 1). The integrator is first order in
-    /// the substep length `h = dt_s/substeps`. Measured against the independent closed-chain
-    /// reference plant (`tests/reference_plant.rs`, 2 s of joint-PD motion in contact with the
-    /// flat and the disc surface and fast in free space, worst of the three; table in
-    /// `SPEED.md`), at 8 iterations: joints within 5.0e-4 / 2.5e-4 / 1.3e-4 / 6.3e-5 rad and
-    /// wrist wrenches within 0.061 / 0.030 / 0.015 / 0.0076 RMS at 1 / 2 / 4 / 8 substeps,
-    /// against the bars 1e-3 rad and 0.1 (issue 3), for 90k / 161k / 303k / 586k instructions
-    /// per control period, controller included (callgrind, first 2 s of S2). 1 keeps the bars
-    /// with a margin of 2 (joints) and 1.6 (wrenches) at 0.3 times the cost of 4 (the default
-    /// before issue 11); the penalty contact (K_t = 30 kN/m on ~1 kg, period ~36 ms) is then
-    /// re-evaluated every 1 ms. Use 4–8 where wrench accuracy matters more than speed.
+    /// rapier pipeline steps per control period (default [`DEFAULT_SUBSTEPS`] = 2). The
+    /// integrator is first order in the substep length `h = dt_s/substeps`. Measured against
+    /// the independent closed-chain reference plant (`tests/reference_plant.rs`, 2 s of
+    /// joint-PD motion in contact with the flat and the disc surface and fast in free space,
+    /// worst of the three; table in `SPEED.md`), at 8 iterations: joints within 5.0e-4 /
+    /// 2.5e-4 / 1.3e-4 / 6.3e-5 rad and wrist wrenches within 0.061 / 0.030 / 0.015 / 0.0076
+    /// RMS at 1 / 2 / 4 / 8 substeps, against the bars 1e-3 rad and 0.1 (issue 3), for 90k /
+    /// 161k / 303k / 586k instructions per control period, controller included (callgrind,
+    /// first 2 s of S2). Every setting keeps those bars, but a closed-loop figure at the
+    /// 10 µm level is not yet converged at 1: the default law's S1 tip RMS reads 0.055 /
+    /// 0.031 / 0.024 / 0.021 / 0.018 / 0.017 mm at 1 / 2 / 3 / 4 / 8 / 16 substeps (the paper
+    /// law's 0.046 / – / – / 0.021). 2 is the cheapest setting whose S1 tip reading is within
+    /// 2× of the converged one; use 4–8 where wrench accuracy or a converged tip figure
+    /// matters more than speed (the scenario tests judge their bars at 4).
     pub substeps: usize,
     /// rapier PGS iterations per substep (`num_internal_pgs_iterations`, default 8). The loop
     /// joint's three coupled rows converge with the iterations: at 1 substep the wrench error
@@ -380,7 +387,7 @@ impl Default for PlantConfig {
             params: SystemParams::default(),
             environment: Environment::None,
             dt_s: 1e-3,
-            substeps: 1,
+            substeps: DEFAULT_SUBSTEPS,
             solver_iterations: 8,
             stabilization_iterations: 1,
             warmstart_joints: false,

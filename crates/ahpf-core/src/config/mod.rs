@@ -380,8 +380,13 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
 
     /// The paper's system with the options and gains of `preset`, for `scheme`.
     ///
-    /// For [`Preset::FullWrench`] CHPF is the fair comparison: the same detection, gating,
-    /// identified mass and COM, only the paper's adaptation (eqs. 19, 45–49) frozen.
+    /// For [`Preset::FullWrench`] CHPF is the fair non-adaptive comparison: the same law
+    /// structure (internal basis, tangent error, contact detection with hysteresis and the
+    /// guarded approach, projected `s`) with every estimate frozen at its initial guess, as
+    /// in the paper's CHPF: eqs. 19 and 45–49 off, and no payload identification, so its
+    /// contact estimate uses the guessed mass ([`ContactMass::Fixed`]) and its object
+    /// reference point the initial eq. 19 guess. [`Self::identified_payload`] gives it the
+    /// AHPF's identified mass and COM instead (the ablation's "CHPF + RLS").
     pub fn preset(preset: Preset, scheme: Scheme) -> Self {
         let b = Self::paper(scheme);
         match preset {
@@ -398,9 +403,21 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
                 })
                 .position_error(PositionError::TangentInContact)
                 .detection(ContactDetection::Gated(ContactHysteresis::standard()))
-                .object_frame(ObjectFrame::Identified)
-                .contact_mass(ContactMass::Identified),
+                .identified_payload_if(scheme == Scheme::Ahpf),
         }
+    }
+
+    /// The wrist-wrench RLS's identified payload used by the law: its mass in the contact
+    /// estimate (eq. 15) and its COM as the object's reference point. Part of
+    /// [`Preset::FullWrench`]'s AHPF; for CHPF an ablation (what the identification alone
+    /// gives a non-adaptive law).
+    pub fn identified_payload(self) -> Self {
+        self.object_frame(ObjectFrame::Identified)
+            .contact_mass(ContactMass::Identified)
+    }
+
+    fn identified_payload_if(self, yes: bool) -> Self {
+        if yes { self.identified_payload() } else { self }
     }
 
     /// Sets the scheme (AHPF or CHPF).

@@ -28,7 +28,7 @@ impl SchemeName {
     }
 }
 
-/// A gain preset by name (`GainSet::ALL`: `paper`, `tuned`, `consistent`), as
+/// A gain preset by name (`GainSet::ALL`: `paper`, `tuned`, `consistent`, `full-wrench`), as
 /// `ahpf-sim --gains` takes it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Preset(pub GainSet);
@@ -61,7 +61,7 @@ macro_rules! gains_dict {
         #[derive(Clone, Debug, Default, Deserialize)]
         #[serde(deny_unknown_fields)]
         pub struct GainsDict {
-            /// The preset the overrides apply to (default: the caller's default, `paper`).
+            /// The preset the overrides apply to (default: the simulator's default, `full-wrench`).
             pub preset: Option<Preset>,
             $(#[doc = $doc] pub $key: Option<Real>,)+
         }
@@ -277,7 +277,8 @@ pub fn limits_items(l: &Limits<f64>) -> Vec<(&'static str, Vec<f64>)> {
 pub struct ControllerSettings {
     /// `"ahpf"` (default) or `"chpf"`.
     pub scheme: Option<SchemeName>,
-    /// A preset name or a dict of overrides (default: the `paper` preset).
+    /// A preset name or a dict of overrides (default: the simulator's default preset,
+    /// `full-wrench`; `paper` is the paper's law).
     pub gains: Option<NameOr<Preset, GainsDict>>,
     /// `R_t`: `"identity"`, `"orthogonal"` or a dict (default: the preset's).
     pub rt: Option<NameOr<RtName, RtDict>>,
@@ -321,9 +322,9 @@ impl ControllerSettings {
     pub fn build(&self) -> PyResult<ConfigSpec> {
         let scheme = self.scheme.unwrap_or(SchemeName::Ahpf);
         let (preset, dict) = match &self.gains {
-            None => (GainSet::Paper, None),
+            None => (GainSet::default(), None),
             Some(NameOr::Name(p)) => (p.0, None),
-            Some(NameOr::Dict(d)) => (d.preset.map_or(GainSet::Paper, |p| p.0), Some(d)),
+            Some(NameOr::Dict(d)) => (d.preset.map_or_else(GainSet::default, |p| p.0), Some(d)),
         };
         let invalid = |e: &dyn std::fmt::Display| {
             PyValueError::new_err(format!("invalid controller configuration: {e}"))

@@ -250,7 +250,7 @@ pub struct RunSettings {
     pub limits: Option<LimitsDict>,
     /// See [`ControllerSettings::vision_filter`].
     pub vision_filter: Option<SecondsOrFalse>,
-    /// Physics substeps per control period, 1 to 1000 (default 4).
+    /// Physics substeps per control period, 1 to 1000 (default: the plant's, 2).
     pub substeps: Option<Count>,
     /// Rapier solver iterations per substep, 1 to 100 (default: the plant's).
     pub solver_iterations: Option<Count>,

@@ -64,7 +64,7 @@ struct RunArgs {
     /// Controller gains.
     #[arg(long, value_enum, ignore_case = true, default_value_t = GainSet::default())]
     gains: GainSet,
-    /// Physics substeps per 1 ms control period, 1 to 1000 (default: the plant's, 4).
+    /// Physics substeps per 1 ms control period, 1 to 1000 (default: the plant's, 2).
     #[arg(long, value_name = "N", value_parser = parse_substeps)]
     substeps: Option<usize>,
     /// Apply the trajectories' start offsets as a raw step at t = 0 (default: blended in
