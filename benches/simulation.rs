@@ -29,6 +29,8 @@ fn s2_at(step: usize, setting: Setting) -> Simulation {
         opts.plant.solver_iterations = iterations;
     }
     let mut sim = Simulation::new(opts).expect("S2 simulation builds");
+    // The bench steps by hand, far past the scenario's samples: keep no trace.
+    sim.set_recording(false);
     for _ in 0..step {
         sim.step()
             .expect("plant steps")
@@ -39,9 +41,14 @@ fn s2_at(step: usize, setting: Setting) -> Simulation {
 
 fn sim_step(c: &mut Criterion) {
     let mut g = c.benchmark_group("sim_step");
-    // `S2`: the default solver setting; `S2_4x8`: 4 substeps × 8 iterations, the default
-    // before issue 11 (`crates/ahpf-sim/SPEED.md`).
-    for (id, setting) in [("S2", None), ("S2_4x8", Some((4, 8)))] {
+    // `S2`: the default solver setting (2 substeps × 8 iterations); `S2_1x8`: the fastest
+    // setting that keeps issue 3's plant tolerances; `S2_4x8`: the default before issue 11
+    // (`crates/ahpf-sim/SPEED.md`).
+    for (id, setting) in [
+        ("S2", None),
+        ("S2_1x8", Some((1, 8))),
+        ("S2_4x8", Some((4, 8))),
+    ] {
         bench_steps(&mut g, id, setting);
     }
     g.finish();
@@ -85,6 +92,18 @@ fn scenario(c: &mut Criterion) {
     g.bench_function("S2_ahpf", |b| {
         b.iter(|| {
             let r = run_scenario(ScenarioId::S2, ControllerKind::Ahpf).expect("S2 runs");
+            assert!(r.fault.is_none(), "S2 with AHPF faulted: {:?}", r.fault);
+            r.metrics
+        })
+    });
+    // The same at 1 substep × 8 iterations (the default during issue 11's measurements).
+    g.bench_function("S2_ahpf_1x8", |b| {
+        b.iter(|| {
+            let mut o = RunOptions::new(ScenarioId::S2, ControllerKind::Ahpf).expect("S2 options");
+            o.plant.substeps = 1;
+            let r = Simulation::new(o)
+                .and_then(|s| s.run(None))
+                .expect("S2 runs");
             assert!(r.fault.is_none(), "S2 with AHPF faulted: {:?}", r.fault);
             r.metrics
         })

@@ -179,6 +179,8 @@ fn soak(gains: GainSet) -> Soak {
     let bounds = *o.config.bounds();
     let tau_max = o.config.limits().tau_max;
     let mut sim = Simulation::new(o).expect("simulation");
+    // 600 s of samples would be ~10⁶ trace rows: the soak keeps its own window statistics.
+    sim.set_recording(false);
     let steps = sim.total_steps();
     assert_eq!(steps, 600_000);
     let (mut first, mut last) = (Window::default(), Window::default());

@@ -2,7 +2,6 @@
 //! conversion. Used by `Simulation.run` and `sweep`.
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 use ahpf_sim::mcap_trace::{McapOptions, McapSink, RunInfo};
 use ahpf_sim::plant::SimError;
@@ -66,14 +65,10 @@ fn mcap_err(path: &Path, e: impl std::fmt::Display) -> RunError {
     RunError::Sim(SimError::Internal(format!("{}: {e}", path.display())))
 }
 
-/// Runs `sim` (built from `spec.opts`, possibly advanced by `step()` calls that recorded
-/// `trace`) to the scenario's end, writing the MCAP trace if asked. A fresh simulation takes
-/// exactly the path of `ahpf-sim run --out` (`Simulation::run`).
-pub fn run_to_end(
-    spec: &RunSpec,
-    mut sim: SimSimulation,
-    mut trace: Trace,
-) -> Result<Outcome, RunError> {
+/// Runs `sim` (built from `spec.opts`, possibly advanced by `step()` calls) to the
+/// scenario's end with `Simulation::run_to_end`, writing the MCAP trace if asked: exactly
+/// the path of `ahpf-sim run --out`.
+pub fn run_to_end(spec: &RunSpec, sim: &mut SimSimulation) -> Result<Outcome, RunError> {
     let info = spec.info();
     let mut sink = match &spec.mcap {
         Some(path) => Some(
@@ -81,35 +76,10 @@ pub fn run_to_end(
         ),
         None => None,
     };
-    let result = if trace.is_empty() {
-        sim.run(
-            sink.as_mut()
-                .map(|s| s as &mut dyn ahpf_sim::runner::SampleSink),
-        )?
-    } else {
-        let start = Instant::now();
-        if let (Some(s), Some(path)) = (sink.as_mut(), &spec.mcap) {
-            for sample in trace.samples() {
-                s.write_sample(&sample).map_err(|e| mcap_err(path, e))?;
-            }
-        }
-        let mut fault = None;
-        while trace.len() < sim.total_steps() {
-            match sim.step()? {
-                Ok(s) => {
-                    if let (Some(sink), Some(path)) = (sink.as_mut(), &spec.mcap) {
-                        sink.write_sample(&s).map_err(|e| mcap_err(path, e))?;
-                    }
-                    trace.push(&s);
-                }
-                Err(e) => {
-                    fault = Some((sim.time_s(), e));
-                    break;
-                }
-            }
-        }
-        sim.finish(trace, fault, Some(start.elapsed().as_secs_f64()))
-    };
+    let result = sim.run_to_end(
+        sink.as_mut()
+            .map(|s| s as &mut dyn ahpf_sim::runner::SampleSink),
+    )?;
     if let (Some(mut s), Some(path)) = (sink, &spec.mcap) {
         s.write_metrics(&result.metrics)
             .map_err(|e| mcap_err(path, e))?;
@@ -120,11 +90,7 @@ pub fn run_to_end(
 
 /// Builds and runs `spec` from the start.
 pub fn run_spec(spec: &RunSpec) -> Result<Outcome, RunError> {
-    run_to_end(
-        spec,
-        SimSimulation::new(spec.opts.clone())?,
-        Trace::default(),
-    )
+    run_to_end(spec, &mut SimSimulation::new(spec.opts.clone())?)
 }
 
 /// The run description as a dict (`controller` as `ahpf`/`chpf`, as in the MCAP record).

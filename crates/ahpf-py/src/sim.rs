@@ -36,7 +36,6 @@ fn path_arg(p: &Bound<'_, PyAny>, name: &str) -> PyResult<PathBuf> {
 pub struct Simulation {
     spec: RunSpec,
     sim: Option<SimSimulation>,
-    trace: Trace,
     fault: Option<(f64, ahpf_core::StepError)>,
     finished: bool,
 }
@@ -51,6 +50,14 @@ impl Simulation {
         self.sim.as_mut().ok_or_else(|| {
             PyRuntimeError::new_err("the simulation is no longer usable after an internal error")
         })
+    }
+
+    /// The samples of the `step()` calls so far (none once `run()` took the simulation).
+    fn recorded(&self) -> &Trace {
+        static EMPTY: std::sync::OnceLock<Trace> = std::sync::OnceLock::new();
+        self.sim
+            .as_ref()
+            .map_or_else(|| EMPTY.get_or_init(Trace::default), |s| s.trace())
     }
 
     fn live_ref(&self) -> PyResult<&SimSimulation> {
@@ -91,7 +98,6 @@ impl Simulation {
         Ok(Self {
             spec,
             sim: Some(sim),
-            trace: Trace::default(),
             fault: None,
             finished: false,
         })
@@ -121,10 +127,7 @@ impl Simulation {
                 self.fault = Some((t, e));
                 Err(errors::step_error(py, &e))
             }
-            Ok(Ok(Ok(s))) => {
-                self.trace.push(&s);
-                convert::sample_dict(py, &s)
-            }
+            Ok(Ok(Ok(s))) => convert::sample_dict(py, &s),
         }
     }
 
@@ -143,14 +146,13 @@ impl Simulation {
             spec.mcap = Some(path_arg(&m, "mcap")?);
         }
         self.live()?;
-        let sim = self
+        let mut sim = self
             .sim
             .take()
             .ok_or_else(|| PyRuntimeError::new_err("no simulation"))?;
         self.finished = true;
-        let trace = std::mem::take(&mut self.trace);
-        let outcome = py
-            .detach(move || catch_unwind(AssertUnwindSafe(move || run_to_end(&spec, sim, trace))));
+        let outcome =
+            py.detach(move || catch_unwind(AssertUnwindSafe(move || run_to_end(&spec, &mut sim))));
         let outcome = match outcome {
             Err(p) => {
                 return Err(errors::InternalError::new_err(format!(
@@ -172,7 +174,7 @@ impl Simulation {
     fn trace<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         convert::make_trace(
             py,
-            convert::trace_columns(py, &self.trace)?,
+            convert::trace_columns(py, self.recorded())?,
             py.None().into_bound(py),
             py.None().into_bound(py),
             fault_py(py, &self.fault)?,
@@ -190,7 +192,7 @@ impl Simulation {
     /// Control periods taken so far.
     #[getter]
     fn steps(&self) -> usize {
-        self.trace.len()
+        self.recorded().len()
     }
 
     /// Control periods in the whole scenario.
@@ -262,7 +264,7 @@ impl Simulation {
             self.spec.opts.scenario.id.name(),
             self.spec.opts.controller.name(),
             self.spec.gains_name,
-            self.trace.len()
+            self.recorded().len()
         )
     }
 }

@@ -78,6 +78,11 @@ pub enum RunError {
     Sim(SimError),
     /// The controller configuration is invalid.
     Config(ahpf_core::ConfigError),
+    /// [`Simulation::run_to_end`] after this many steps taken with recording off
+    /// ([`Simulation::set_recording`]): the metrics need every sample.
+    Unrecorded(usize),
+    /// The sample sink failed.
+    Sink(String),
 }
 
 impl std::fmt::Display for RunError {
@@ -85,6 +90,12 @@ impl std::fmt::Display for RunError {
         match self {
             RunError::Sim(e) => write!(f, "{e}"),
             RunError::Config(e) => write!(f, "{e}"),
+            RunError::Unrecorded(n) => write!(
+                f,
+                "cannot run to the end: {n} steps were taken with recording off, and the \
+                 metrics need every sample"
+            ),
+            RunError::Sink(e) => write!(f, "trace sink: {e}"),
         }
     }
 }
@@ -128,6 +139,10 @@ pub struct Simulation {
     /// What the last accepted step returned besides its torque (initially
     /// [`Controller::initial_diagnostics`]).
     diagnostics: Diagnostics<f64>,
+    /// Every sample [`Self::step`] produced while recording.
+    trace: Trace,
+    recording: bool,
+    unrecorded: usize,
     steps: usize,
     retracted: bool,
     /// The controller's projection-bound times at `AT_BOUND_FROM_S`.
@@ -178,6 +193,9 @@ impl Simulation {
             controller,
             state,
             diagnostics,
+            trace: Trace::default(),
+            recording: true,
+            unrecorded: 0,
             steps: 0,
             retracted: false,
             bound_at_start: BoundTimes::zero(),
@@ -238,6 +256,19 @@ impl Simulation {
         &self.diagnostics
     }
 
+    /// The samples recorded so far (every [`Self::step`] while recording, from t = 0).
+    pub fn trace(&self) -> &Trace {
+        &self.trace
+    }
+
+    /// Whether [`Self::step`] records its sample into [`Self::trace`] (on by default). Turn
+    /// it off for long hand-stepped loops that keep their own statistics (a 600 s soak
+    /// would hold ~10⁶ samples); [`Self::run_to_end`] then fails with
+    /// [`RunError::Unrecorded`].
+    pub fn set_recording(&mut self, on: bool) {
+        self.recording = on;
+    }
+
     /// Simulated time, s.
     pub fn time_s(&self) -> f64 {
         self.plant.time_s()
@@ -249,8 +280,8 @@ impl Simulation {
     }
 
     /// One control period: read the sensors, run the controller, apply the torque for one
-    /// period. Returns the sample of this period, or the controller's error (the plant is
-    /// then not advanced).
+    /// period. Returns the sample of this period (also recorded in [`Self::trace`] unless
+    /// recording is off), or the controller's error (the plant is then not advanced).
     pub fn step(&mut self) -> Result<Result<Sample, StepError>, RunError> {
         let dt = self.opts.plant.dt_s;
         let t = self.plant.time_s();
@@ -299,6 +330,11 @@ impl Simulation {
         self.diagnostics = cmd.diagnostics;
         self.plant.step(&tau)?;
         self.steps += 1;
+        if self.recording {
+            self.trace.push(&sample);
+        } else {
+            self.unrecorded += 1;
+        }
         Ok(Ok(sample))
     }
 
@@ -415,22 +451,34 @@ impl Simulation {
         }
     }
 
-    /// Runs to the scenario's end (or the controller's fault), streaming samples to `sink`.
-    pub fn run(mut self, mut sink: Option<&mut dyn SampleSink>) -> Result<RunResult, RunError> {
+    /// Runs from wherever the simulation is (after any [`Self::step`] calls) to the
+    /// scenario's end or the controller's fault, and returns the whole run from t = 0. The
+    /// `sink`, if any, receives every sample of the run in order: first those already
+    /// recorded, then each new one as it is produced. The one way every front end runs
+    /// (`ahpf-sim run`, the bindings, [`Self::run`]).
+    pub fn run_to_end(
+        &mut self,
+        mut sink: Option<&mut dyn SampleSink>,
+    ) -> Result<RunResult, RunError> {
+        if self.unrecorded > 0 {
+            return Err(RunError::Unrecorded(self.unrecorded));
+        }
+        self.recording = true;
         let start = Instant::now();
+        let sink_err = |e: std::io::Error| RunError::Sink(e.to_string());
+        if let Some(sink) = sink.as_deref_mut() {
+            for s in self.trace.samples() {
+                sink.write(&s).map_err(sink_err)?;
+            }
+        }
         let n = self.total_steps();
-        let mut trace = Trace::default();
         let mut fault = None;
-        // Only the periods not yet stepped (a run may follow calls to `step`).
-        for _ in self.steps..n {
+        while self.steps < n {
             match self.step()? {
                 Ok(s) => {
                     if let Some(sink) = sink.as_deref_mut() {
-                        sink.write(&s).map_err(|e| {
-                            RunError::Sim(SimError::Internal(format!("trace sink: {e}")))
-                        })?;
+                        sink.write(&s).map_err(sink_err)?;
                     }
-                    trace.push(&s);
                 }
                 Err(e) => {
                     fault = Some((self.plant.time_s(), e));
@@ -439,7 +487,13 @@ impl Simulation {
             }
         }
         let wall = start.elapsed().as_secs_f64();
+        let trace = std::mem::take(&mut self.trace);
         Ok(self.finish(trace, fault, Some(wall)))
+    }
+
+    /// [`Self::run_to_end`] of a simulation that is not needed afterwards.
+    pub fn run(mut self, sink: Option<&mut dyn SampleSink>) -> Result<RunResult, RunError> {
+        self.run_to_end(sink)
     }
 }
 
