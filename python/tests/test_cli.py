@@ -60,9 +60,11 @@ def test_reproduce_writes_every_file_for_the_paper_law_and_the_default_side_by_s
     md = (out / "metrics.md").read_text()
     rows = [l for l in md.splitlines() if l.startswith("| S")]
     assert len(rows) == 12
-    s2c = json.loads((out / "paper" / "metrics.json").read_text())[3]
-    row = next(l for l in rows if l.startswith("| S2 | CHPF | paper |"))
-    assert f"{s2c['tip_rms_mm']:.4g}" in row
+    for p in cli.REPRODUCED:
+        s2c = json.loads((out / p / "metrics.json").read_text())[3]
+        row = next(l for l in rows if l.startswith(f"| S2 | CHPF | {p} |"))
+        cells = [c.strip() for c in row.strip("|").split("|")][3:]
+        assert cells == [cli._cell(s2c[k]) for k, _ in cli.SIDE_BY_SIDE], row
     assert "simulating" in proc.stderr  # the progress bar
 
 

@@ -101,7 +101,7 @@ def test_chpf_freezes_the_estimates(inputs):
 
 
 def test_gains_presets_and_overrides():
-    assert fresh().gains["preset"] == "paper"
+    assert fresh().gains["preset"] == ahpf.DEFAULTS["gains"] == "full-wrench"
     t = fresh(gains="tuned").gains
     assert t["preset"] == "tuned" and t["gamma"] == pytest.approx(150.0)
     g = fresh(gains={"k_p": 30.0, "preset": "tuned"}).gains
@@ -471,41 +471,14 @@ def test_a_rust_panic_becomes_an_internal_error(where):
     assert issubclass(ahpf.InternalError, RuntimeError)
 
 
-def _debug_fields(text: str, struct: str):
-    """Top-level field names of `struct { a: .., b: Inner { .. }, .. }` in a Rust Debug string."""
-    start = text.index(struct + " { ") + len(struct) + 3
-    depth, field, fields, i = 0, "", [], start
-    while True:
-        ch = text[i]
-        if ch in "{[(":
-            depth += 1
-        elif ch in "}])":
-            if depth == 0:
-                break
-            depth -= 1
-        if depth == 0 and ch == ":" and field.strip().isidentifier():
-            fields.append(field.strip())
-            field = ""
-        elif depth == 0 and ch == ",":
-            field = ""
-        elif depth == 0:
-            field += ch
-        i += 1
-    return fields
-
-
 def test_the_bindings_cover_every_gain_and_limit_of_the_core():
     """Drift check: a gain or limit added to ahpf-core must be settable from Python."""
-    cfg = ahpf.Simulation("S1").info["options"]["controller_config"]
-    gains = _debug_fields(cfg, "Gains")
+    cfg = ahpf.Simulation("S1").info["options"]["controller_config"]  # the core's serde form
     expected = set()
-    for g in gains:
-        if g == "damping":
-            expected |= {"damping_" + f for f in _debug_fields(cfg, "Damping")}
-        elif g == "com":
-            expected |= {"com_" + f for f in _debug_fields(cfg, "ComGains")}
+    for g, v in cfg["gains"].items():
+        if isinstance(v, dict):  # the nested damping and COM gains
+            expected |= {f"{g}_{f}" for f in v}
         else:
             expected.add(g)
     assert expected == set(ahpf.GAIN_KEYS)
-    limits = set(_debug_fields(cfg, "Limits"))
-    assert limits == set(ahpf.Controller().limits)
+    assert set(cfg["limits"]) == set(ahpf.Controller().limits)

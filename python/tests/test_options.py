@@ -77,7 +77,8 @@ def test_numpy_values_are_accepted_like_lists():
 def test_names_are_case_insensitive():
     a = ahpf.Simulation("s2", "AHPF", gains="Paper", sliding="CHAIN_PROJECTED", duration_s=0.02)
     assert a.scenario.id == "S2" and a.controller == "ahpf"
-    assert "ChainProjected" in a.info["options"]["controller_config"]
+    assert a.info["options"]["controller_config"]["sliding"] == "ChainProjected"
+    assert a.info["options"]["controller_config"]["scheme"] == "Ahpf"
 
 
 def test_spec_keys_are_the_simulation_options():
@@ -98,7 +99,7 @@ def test_the_exported_defaults_are_what_a_run_uses():
     assert opts["gains"] == d["gains"]
     assert opts["substeps"] == d["substeps"] and opts["solver_iterations"] == d["solver_iterations"]
     assert opts["dt_s"] == d["dt_s"]
-    assert f"contact_stiffness_n_per_m: {d['contact_stiffness_n_per_m']:.1f}" in opts["plant_params"]
+    assert opts["plant_params"]["contact_stiffness_n_per_m"] == d["contact_stiffness_n_per_m"]
     assert s.scenario.blend_s == d["blend_s"]
     assert ahpf.PAPER_SYSTEM["link_lengths_m"] == d["link_lengths_m"]
     assert ahpf.PAPER_SYSTEM["object_mass_kg"] == d["object_mass_kg"]

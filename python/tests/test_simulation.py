@@ -174,7 +174,7 @@ def _changed(a, b, column):
         (dict(substeps=ahpf.DEFAULTS["substeps"] + 1), "q"),
         (dict(solver_iterations=4), "q"),
         (dict(rt="orthogonal"), "tau"),
-        (dict(sliding="chain_projected"), "tau"),
+        (dict(sliding="paper"), "tau"),  # the default law projects s
         (dict(gains={"k_p": 25.0}), "tau"),
         (dict(noise=dict(vision_latency_steps=2)), "tau"),
         (dict(noise=dict(vision_dropouts=[(0.05, 0.08)], vision_pos_noise_m=1e-4)), "tau"),
@@ -210,15 +210,22 @@ def test_set_points_and_heading_hold_reach_the_trace():
 
 
 def test_retraction_and_stiffness_change_the_contact():
-    base = ahpf.Simulation("S2", duration_s=3.0).run()
-    tr = ahpf.Simulation("S2", duration_s=3.0, retraction=(2.0, 2.5, 0.01)).run()
+    base = ahpf.Simulation("S2", gains="paper", duration_s=3.0).run()
+    tr = ahpf.Simulation("S2", gains="paper", duration_s=3.0, retraction=(2.0, 2.5, 0.01)).run()
     before = tr.t_s < 2.0
     assert np.array_equal(tr.q[before], base.q[before])
     during = (tr.t_s > 2.1) & (tr.t_s < 2.5)
-    # The surface moves away: the contact is lost while it retracts; not without it.
+    # The surface moves away 10 mm: under the paper's law the contact is lost while it is
+    # away; not without it.
     assert np.all(tr.lambda_t_true[during] == 0.0)
     assert np.all(base.lambda_t_true[during] > 10.0)
-    soft = ahpf.Simulation("S2", duration_s=3.0, plant=dict(contact_stiffness_n_per_m=10_000.0)).run()
+    # The default law's guarded approach (the normal target advances while out of contact)
+    # finds the retracted surface again before it comes back.
+    d = ahpf.Simulation("S2", duration_s=3.0, retraction=(2.0, 2.5, 0.01)).run()
+    assert np.any(d.lambda_t_true[(d.t_s > 2.0) & (d.t_s < 2.1)] == 0.0)
+    assert np.all(d.lambda_t_true[(d.t_s > 2.45) & (d.t_s < 2.5)] > 10.0)
+    soft = ahpf.Simulation("S2", gains="paper", duration_s=3.0,
+                           plant=dict(contact_stiffness_n_per_m=10_000.0)).run()
     # Penalty contact: the same force needs (30 kN/m)/(10 kN/m) = 3× the penetration.
     ratio = soft.penetration_m[-500:].mean() / base.penetration_m[-500:].mean()
     assert 2.5 < ratio < 3.5, ratio

@@ -11,6 +11,7 @@ use nalgebra::{Matrix3, RealField, Vector2, Vector3, Vector6};
 
 /// Base of one arm: where joint 1 sits and how the arm's frame is turned (`ahpf-planar.md` §1).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct ArmBase<T: RealField + Copy> {
     /// Position of joint 1 in the world frame, m.
     pub position: Vector2<T>,
@@ -196,6 +197,7 @@ pub fn kinematic_affine<T: RealField + Copy>(qd: &Vector3<T>) -> Vector3<T> {
 /// The two-arm system (eq. 1 with `J_D = blockdiag(J₁, J₂)`): arm 1 first in every
 /// 6-vector (`q_D = (q₁; q₂)`, `θ_k = (l₁₁, l₁₂, l₁₃, l₂₁, l₂₂, l₂₃)`).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct DualArm<T: RealField + Copy> {
     /// Bases of arm 1 and arm 2.
     pub bases: [ArmBase<T>; 2],

@@ -11,6 +11,7 @@ use nalgebra::{Matrix3, RealField, SVD, Vector3};
 
 /// Damping parameters of eq. 27.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct Damping<T> {
     /// Largest damping factor `λ_max` (paper: 0.1; same unit as the singular values).
     pub lambda_max: T,

@@ -168,7 +168,7 @@ impl Environment {
 
 /// Every physical quantity of `ahpf-planar.md` §1 (SI units, world frame, gravity along −y).
 /// Both arms are identical.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct SystemParams {
     /// Link lengths `l₁, l₂, l₃`, m.
     pub link_lengths_m: [f64; 3],

@@ -21,7 +21,7 @@ use crate::plant::{PlantState, SimError};
 
 /// Sensor noise, bias, latency and dropouts. [`Default`] is exact: zero noise and bias, no
 /// latency, no dropouts.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct SensorConfig {
     /// Standard deviation of the vision position noise (x, y of EE1, EE2 and the tip), m.
     pub vision_pos_noise_m: f64,

@@ -15,14 +15,17 @@ struct Collect(Vec<Sample>);
 
 impl SampleSink for Collect {
     fn write(&mut self, sample: &Sample) -> std::io::Result<()> {
-        self.0.push(sample.clone());
+        self.0.push(*sample);
         Ok(())
     }
 }
 
 #[test]
 fn run_to_end_after_steps_equals_a_fresh_run_and_the_sink_gets_every_sample() {
-    let fresh = Simulation::new(opts()).expect("sim").run(None).expect("run");
+    let fresh = Simulation::new(opts())
+        .expect("sim")
+        .run(None)
+        .expect("run");
     let mut sim = Simulation::new(opts()).expect("sim");
     for _ in 0..123 {
         sim.step().expect("plant").expect("controller");

@@ -7,6 +7,7 @@ use crate::pinv::Damping;
 
 /// The gains of the law (paper §5 values in the doc of each field).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct Gains<T> {
     /// `K_p` (scalar × I₆), N·m·s/rad (paper: 20).
     pub k_p: T,

@@ -22,6 +22,7 @@ pub use options::{
 
 /// Initial values of every estimate.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct InitialEstimates<T: RealField + Copy> {
     /// `θ̂_k(0)`: the six link lengths, m.
     pub theta_k: Vector6<T>,
@@ -41,6 +42,7 @@ pub struct InitialEstimates<T: RealField + Copy> {
 
 /// Box bounds `[lo, hi]` for one parameter vector (projection, on by default).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct Bounds<T: RealField + Copy, const N: usize> {
     /// Lower bounds.
     pub lo: SVector<T, N>,
@@ -83,6 +85,7 @@ impl<T: RealField + Copy, const N: usize> Bounds<T, N> {
 
 /// Parameter projection bounds for every estimate (issue: estimates never leave them).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct ParamBounds<T: RealField + Copy> {
     /// Link lengths.
     pub theta_k: Bounds<T, 6>,
@@ -102,6 +105,7 @@ pub struct ParamBounds<T: RealField + Copy> {
 
 /// Input limits and safety settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct Limits<T: RealField + Copy> {
     /// Largest accepted `dt`, s (typical 0.01).
     pub dt_max_s: T,
@@ -145,6 +149,7 @@ pub struct Limits<T: RealField + Copy> {
 
 /// A validated controller configuration. Build it with [`ConfigBuilder`].
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct Config<T: RealField + Copy> {
     pub(crate) scheme: Scheme,
     pub(crate) gains: Gains<T>,

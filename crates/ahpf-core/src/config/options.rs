@@ -4,6 +4,7 @@ use nalgebra::RealField;
 
 /// Which law runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub enum Scheme {
     /// The adaptive law (eqs. 44–49) with every estimator running.
     Ahpf,
@@ -14,6 +15,7 @@ pub enum Scheme {
 
 /// How `R_t` (eqs. 58–59, garbled in the paper) is formed. Only `R_t J_tᵀ` is ever used.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub enum RtMode<T> {
     /// `R_t = I`: the classic hybrid law.
     Identity,
@@ -33,6 +35,7 @@ pub enum RtMode<T> {
 /// Which force values the feedforward terms `Y_ft θ̂_ft λ_t` and `Y_fI θ̂_fI λ_I` of eq. 44
 /// (and the adaptation laws 47–48) use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub enum ForceFeedforward {
     /// The measured `λ_I` and the estimated `λ̂_t` clipped at 0: compensates the forces that
     /// actually act, as eq. 43 requires (default).
@@ -43,6 +46,7 @@ pub enum ForceFeedforward {
 
 /// Which object mass the contact-force estimator (eq. 15) uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub enum ContactMass {
     /// The wrist-wrench RLS identification (default for AHPF), with its identified F/T biases
     /// removed from the wrenches eq. 15 sums.
@@ -55,6 +59,7 @@ pub enum ContactMass {
 
 /// The sliding variable `s = q̇_r − q̇` (eq. 29) as used in the torque and adaptation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub enum Sliding {
     /// As in the paper.
     Paper,
@@ -66,6 +71,7 @@ pub enum Sliding {
 
 /// Which internal (squeeze and moment) directions the law controls (eqs. 13, 24, 26, 44, 48).
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub enum InternalControl<T> {
     /// The paper's: only the squeeze force `λ_I = 𝓕F_e` along the grasp line; the two internal
     /// moments are left to whatever the rest of the law produces.
@@ -83,6 +89,7 @@ pub enum InternalControl<T> {
 
 /// Which part of the tip position error `x̃_t` eqs. 25, 44 and 49 act on in contact.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub enum PositionError {
     /// The whole error, as in the paper. With a compliant surface the tip must sit
     /// `λ_td/K_t` inside it while `x_td` lies on it, so `x̃_t` and `Δλ_t` cannot both vanish
@@ -96,6 +103,7 @@ pub enum PositionError {
 
 /// Contact detection with hysteresis on the measured penetration and the estimated force.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct ContactHysteresis<T> {
     /// Contact is made when the vision tip is at least this deep in the known surface, m
     /// (typical 5e-5, half the tip vision noise) **and** ...
@@ -120,6 +128,7 @@ pub struct ContactHysteresis<T> {
 
 /// How contact is detected and what it switches.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub enum ContactDetection<T> {
     /// The landed reading of the paper: contact when `λ̂_t > limits.contact_threshold_n`; the
     /// force terms of eqs. 25 and 44 act whenever a surface is given, also in free air.
@@ -132,6 +141,7 @@ pub enum ContactDetection<T> {
 
 /// The reference point of the object model (`J_o`, `𝓡`, `Y_Jod`, eqs. 3–4, 40).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub enum ObjectFrame {
     /// The eq. 19 estimate, which converges to the centroid of the contact points (design
     /// note §4): the object regressor then misses the gravity moment `m g × (COM − centroid)`.
@@ -156,6 +166,7 @@ impl<T: RealField + Copy> ContactHysteresis<T> {
 
 /// Named controller presets (gains and law options together).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub enum Preset {
     /// The paper's law and gains, faithfully ([`Gains::paper`](super::Gains::paper)).
     Paper,

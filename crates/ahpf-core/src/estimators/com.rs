@@ -20,6 +20,7 @@ use crate::grasp::rot2;
 
 /// Gains of eq. 19.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct ComGains<T> {
     /// Correction gain `φ`, 1/s (paper: 1000).
     pub phi: T,

@@ -21,33 +21,9 @@ pub struct RunInfo {
     pub options: Value,
 }
 
-/// A value as JSON: through serde where the type implements `Serialize`, else (until it
-/// does) its `Debug` form as a string. Autoref specialisation: for `(&Probe(&x)).json()` the
-/// method of [`ViaSerde`] (receiver `&Probe`) is found before [`ViaDebug`]'s (`&&Probe`).
-struct Probe<'a, T>(&'a T);
-
-#[allow(
-    dead_code,
-    reason = "picked once a configuration type implements Serialize"
-)]
-trait ViaSerde {
-    fn json(&self) -> Value;
-}
-
-impl<T: Serialize> ViaSerde for Probe<'_, T> {
-    fn json(&self) -> Value {
-        serde_json::to_value(self.0).unwrap_or(Value::Null)
-    }
-}
-
-trait ViaDebug {
-    fn json(&self) -> Value;
-}
-
-impl<T: std::fmt::Debug> ViaDebug for &Probe<'_, T> {
-    fn json(&self) -> Value {
-        Value::String(format!("{:?}", self.0))
-    }
+/// A configuration as JSON (serde; a value serde cannot represent is recorded as the error).
+fn to_json<T: Serialize>(x: &T) -> Value {
+    serde_json::to_value(x).unwrap_or_else(|e| Value::String(format!("not serialisable: {e}")))
 }
 
 impl RunInfo {
@@ -62,21 +38,18 @@ impl RunInfo {
 
     /// From the options of a run: the control period `dt_s` (s), `substeps`,
     /// `solver_iterations`, the retraction, and the controller, sensor and plant
-    /// configurations (`controller_config`, `sensors`, `plant_params`: serde JSON where the
-    /// type implements `Serialize`; a `Debug` string for those that do not yet).
-    #[allow(
-        clippy::needless_borrow,
-        reason = "the borrow selects the Debug fallback for types without Serialize"
-    )]
+    /// configurations as JSON objects (`controller_config`: the core's `Config` through its
+    /// `serde` feature; `sensors`, `plant_params`). Files written before these were
+    /// serialised carry `Debug` strings there; they still read (`options` is any JSON).
     pub fn from_options(opts: &RunOptions) -> Self {
         let options = json!({
             "dt_s": opts.plant.dt_s,
             "substeps": opts.plant.substeps,
             "solver_iterations": opts.plant.solver_iterations,
             "retraction": opts.retraction,
-            "controller_config": (&Probe(&opts.config)).json(),
-            "sensors": (&Probe(&opts.sensors)).json(),
-            "plant_params": (&Probe(&opts.plant.params)).json(),
+            "controller_config": to_json(&opts.config),
+            "sensors": to_json(&opts.sensors),
+            "plant_params": to_json(&opts.plant.params),
         });
         Self {
             scenario: opts.scenario,
@@ -151,14 +124,22 @@ mod tests {
     }
 
     #[test]
-    fn probe_prefers_serde() {
-        #[derive(Debug, Serialize)]
-        struct Both {
-            a: u8,
-        }
-        #[derive(Debug)]
-        struct DebugOnly;
-        assert_eq!(Probe(&Both { a: 3 }).json(), json!({ "a": 3 }));
-        assert_eq!((&Probe(&DebugOnly)).json(), json!("DebugOnly"));
+    fn configurations_are_recorded_as_json_objects_with_their_values() {
+        let mut opts = RunOptions::new(ScenarioId::S3, ControllerKind::Ahpf).unwrap();
+        opts.sensors.ft_bias = [[2.0, 0.0, 0.2], [0.0, -1.0, 0.0]];
+        let o = RunInfo::from_options(&opts).options;
+        let c = &o["controller_config"];
+        assert_eq!(c["scheme"], json!("Ahpf"));
+        assert_eq!(c["gains"]["k_p"], json!(opts.config.gains().k_p));
+        assert_eq!(c["gravity"], json!(opts.config.gravity()));
+        assert!(c["bounds"].is_object() && c["rls"].is_object(), "{c}");
+        assert_eq!(
+            o["sensors"]["ft_bias"],
+            json!([[2.0, 0.0, 0.2], [0.0, -1.0, 0.0]])
+        );
+        assert_eq!(
+            o["plant_params"]["object_mass_kg"],
+            json!(opts.plant.params.object_mass_kg)
+        );
     }
 }

@@ -6,6 +6,7 @@ use crate::error::ConfigError;
 
 /// In which axes a wrist F/T bias is constant.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub enum BiasFrame {
     /// Constant in world axes (the simulator's `ft_bias`).
     World,
@@ -16,6 +17,7 @@ pub enum BiasFrame {
 
 /// Configuration of the RLS identification.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct RlsConfig<T> {
     /// Directional forgetting factor per sample `μ`, in (0, 1] (typical 0.99999: a memory of
     /// 100 s at 1 kHz along each excited direction; the payload is constant, so a long

@@ -155,6 +155,7 @@ type Rows<T> = SMatrix<T, 3, RLS_PARAMS>;
 
 /// What the RLS has identified, in physical form.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct InertialEstimate<T: RealField + Copy> {
     /// Object mass `m̂_o`, kg.
     pub mass_kg: T,
