@@ -37,7 +37,11 @@
 //! torques on the two bodies of each joint. Sleeping, CCD and rapier's own contacts are off
 //! (no colliders exist; mass properties are given directly); multibody joint damping is zeroed.
 
+use ahpf_core::surface::Surface;
 use rapier2d_f64::prelude::*;
+
+use crate::environment;
+pub use crate::environment::y0;
 
 /// Errors of the plant.
 #[derive(Clone, Debug, PartialEq)]
@@ -64,107 +68,6 @@ impl core::fmt::Display for SimError {
 }
 
 impl std::error::Error for SimError {}
-
-/// The environment the tool tip can touch (known to the controller, assumption 3).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Environment {
-    /// Free space: no contact force.
-    None,
-    /// A half-plane `{p : n·(p − point) < 0}`; `normal` is the unit normal pointing out of the
-    /// environment (m, dimensionless).
-    Flat {
-        /// A point on the surface, world, m.
-        point: [f64; 2],
-        /// Unit outward normal (out of the environment), world.
-        normal: [f64; 2],
-    },
-    /// A solid disc; the outward normal at `p` is `(p − centre)/|p − centre|`.
-    Disc {
-        /// Centre, world, m.
-        centre: [f64; 2],
-        /// Radius, m.
-        radius: f64,
-    },
-}
-
-/// `y₀ = 0.81·√3 − 0.505`, the tip height at t = 0 (m).
-pub fn y0() -> f64 {
-    0.81 * 3f64.sqrt() - 0.505
-}
-
-impl Environment {
-    /// Scenario S2's sloped ceiling: point `(0, y₀ + 0.03)`, normal `−(0.5, 1)/√1.25`.
-    pub fn s2_flat() -> Self {
-        let s = 1.25f64.sqrt();
-        Environment::Flat {
-            point: [0.0, y0() + 0.03],
-            normal: [-0.5 / s, -1.0 / s],
-        }
-    }
-
-    /// Scenario S3's disc: centre `(0, y₀ + 0.43)`, radius 0.4 m.
-    pub fn s3_disc() -> Self {
-        Environment::Disc {
-            centre: [0.0, y0() + 0.43],
-            radius: 0.4,
-        }
-    }
-
-    /// Penetration `d` (m, ≤ 0 outside the environment) and outward unit normal `n` at `p`.
-    ///
-    /// For [`Environment::None`] returns `(−∞, [0, 0])`. At the exact centre of a disc the
-    /// normal is undefined; `(0, −1)` is returned there.
-    pub fn penetration(&self, p: [f64; 2]) -> (f64, [f64; 2]) {
-        match *self {
-            Environment::None => (f64::NEG_INFINITY, [0.0, 0.0]),
-            Environment::Flat { point, normal } => {
-                let d = -(normal[0] * (p[0] - point[0]) + normal[1] * (p[1] - point[1]));
-                (d, normal)
-            }
-            Environment::Disc { centre, radius } => {
-                let dx = p[0] - centre[0];
-                let dy = p[1] - centre[1];
-                let r = (dx * dx + dy * dy).sqrt();
-                if r > 0.0 {
-                    (radius - r, [dx / r, dy / r])
-                } else {
-                    (radius, [0.0, -1.0])
-                }
-            }
-        }
-    }
-
-    fn validate(&self) -> Result<(), SimError> {
-        match *self {
-            Environment::None => Ok(()),
-            Environment::Flat { point, normal } => {
-                let all = [point[0], point[1], normal[0], normal[1]];
-                if all.iter().any(|v| !v.is_finite()) {
-                    return Err(SimError::InvalidConfig(
-                        "flat environment: non-finite".into(),
-                    ));
-                }
-                let nn = (normal[0] * normal[0] + normal[1] * normal[1]).sqrt();
-                if (nn - 1.0).abs() > 1e-9 {
-                    return Err(SimError::InvalidConfig(format!(
-                        "flat environment: normal must be unit, |n| = {nn}"
-                    )));
-                }
-                Ok(())
-            }
-            Environment::Disc { centre, radius } => {
-                if !(centre[0].is_finite() && centre[1].is_finite() && radius.is_finite())
-                    || radius <= 0.0
-                {
-                    return Err(SimError::InvalidConfig(
-                        "disc environment: centre must be finite, radius finite and > 0".into(),
-                    ));
-                }
-                Ok(())
-            }
-        }
-    }
-}
 
 /// Every physical quantity of `ahpf-planar.md` §1 (SI units, world frame, gravity along −y).
 /// Both arms are identical.
@@ -343,7 +246,7 @@ pub struct PlantConfig {
     /// The physical system.
     pub params: SystemParams,
     /// The environment the tip may touch.
-    pub environment: Environment,
+    pub environment: Surface<f64>,
     /// Control period: one [`Plant::step`] advances this much, s (default 1e-3).
     pub dt_s: f64,
     /// rapier pipeline steps per control period (default [`DEFAULT_SUBSTEPS`] = 2). The
@@ -385,7 +288,7 @@ impl Default for PlantConfig {
     fn default() -> Self {
         PlantConfig {
             params: SystemParams::default(),
-            environment: Environment::None,
+            environment: Surface::None,
             dt_s: 1e-3,
             substeps: DEFAULT_SUBSTEPS,
             solver_iterations: 8,
@@ -470,7 +373,7 @@ impl Plant {
     /// `stabilization_iterations > 100`, or a grasp 2 inconsistent with the initial kinematics.
     pub fn new(cfg: PlantConfig) -> Result<Plant, SimError> {
         cfg.params.validate()?;
-        cfg.environment.validate()?;
+        environment::validate(&cfg.environment)?;
         if !(cfg.dt_s.is_finite() && cfg.dt_s > 0.0 && cfg.dt_s <= 0.1) {
             return Err(SimError::InvalidConfig(format!(
                 "dt_s must be in (0, 0.1] s, got {}",
@@ -667,22 +570,13 @@ impl Plant {
     }
 
     /// Replaces the environment (e.g. a surface that retracts, for contact-loss tests); takes
-    /// effect from the next substep. An invalid environment (non-finite, non-unit normal,
-    /// non-positive radius) is replaced by [`Environment::None`]; use
-    /// [`Plant::try_set_environment`] to reject it instead.
-    pub fn set_environment(&mut self, env: Environment) {
-        if self.try_set_environment(env).is_err() {
-            self.cfg.environment = Environment::None;
-        }
-    }
-
-    /// Replaces the environment, rejecting an invalid one (the old one is kept then).
+    /// effect from the next substep. An invalid one is rejected and the old one kept.
     ///
     /// # Errors
     /// [`SimError::InvalidConfig`] for a non-finite value, a non-unit flat normal or a
-    /// non-positive disc radius.
-    pub fn try_set_environment(&mut self, env: Environment) -> Result<(), SimError> {
-        env.validate()?;
+    /// non-positive disc radius ([`environment::validate`]).
+    pub fn set_environment(&mut self, env: Surface<f64>) -> Result<(), SimError> {
+        environment::validate(&env)?;
         self.cfg.environment = env;
         Ok(())
     }
@@ -723,7 +617,7 @@ impl Plant {
             obj.reset_forces(false);
             obj.reset_torques(false);
             let tip = obj.position().transform_point(tip_local);
-            let (d, n) = self.cfg.environment.penetration([tip.x, tip.y]);
+            let (d, n) = environment::penetration(&self.cfg.environment, [tip.x, tip.y]);
             let lam = if d > 0.0 { k_t * d } else { 0.0 };
             let f_t = Vector::new(lam * n[0], lam * n[1]);
             if lam > 0.0 {
@@ -819,7 +713,7 @@ impl Plant {
         let tip = obj.position().transform_point(v2(p.tip_m));
         let vt = obj.velocity_at_point(tip);
         let com = obj.center_of_mass();
-        let (d, _) = self.cfg.environment.penetration([tip.x, tip.y]);
+        let (d, _) = environment::penetration(&self.cfg.environment, [tip.x, tip.y]);
         let (viol_m, viol_rad) = match self.world.impulse_joints.get(self.loop_joint) {
             Some(j) => {
                 let f1 = *obj.position() * j.data.local_frame1;

@@ -10,8 +10,9 @@ use nalgebra::{Vector2, Vector3, Vector6};
 
 pub use crate::presets::{ControllerKind, GainSet, default_controller_config};
 
+use crate::environment;
 use crate::metrics::{self, ExtraMetrics, Metrics};
-use crate::plant::{Environment, Plant, PlantConfig, PlantState, SimError};
+use crate::plant::{Plant, PlantConfig, PlantState, SimError};
 use crate::scenario::{Scenario, ScenarioId};
 use crate::sensors::{SensorConfig, Sensors};
 use crate::trace::{Sample, Trace};
@@ -161,28 +162,16 @@ fn xy(a: &[f64; 3]) -> Vector2<f64> {
     Vector2::new(a[0], a[1])
 }
 
-fn shifted(env: Environment, by: f64) -> Environment {
-    match env {
-        Environment::None => Environment::None,
-        // Moving the environment away from the tip: against the outward normal.
-        Environment::Flat { point, normal } => Environment::Flat {
-            point: [point[0] - by * normal[0], point[1] - by * normal[1]],
-            normal,
-        },
-        Environment::Disc { centre, radius } => Environment::Disc {
-            centre,
-            radius: radius - by,
-        },
-    }
-}
-
 impl Simulation {
     /// Builds the plant, sensors and controller.
     pub fn new(opts: RunOptions) -> Result<Self, RunError> {
         let mut pc = opts.plant.clone();
-        pc.environment = opts.scenario.environment();
+        pc.environment = opts.scenario.surface();
+        if let Some(r) = opts.retraction {
+            environment::validate(&environment::shifted(&pc.environment, r.distance_m))?;
+        }
         let plant = Plant::new(pc)?;
-        let sensors = Sensors::new(opts.sensors.clone());
+        let sensors = Sensors::new(opts.sensors.clone())?;
         let controller = Controller::new(opts.config);
         let state = controller.initial_state();
         let diagnostics = controller.initial_diagnostics();
@@ -288,12 +277,13 @@ impl Simulation {
         if let Some(r) = self.opts.retraction {
             let inside = t >= r.t0_s && t < r.t1_s;
             if inside != self.retracted {
-                let env = self.opts.scenario.environment();
+                let env = self.opts.scenario.surface();
+                // Valid: checked when the simulation was built.
                 self.plant.set_environment(if inside {
-                    shifted(env, r.distance_m)
+                    environment::shifted(&env, r.distance_m)
                 } else {
                     env
-                });
+                })?;
                 self.retracted = inside;
             }
         }
@@ -377,10 +367,11 @@ impl Simulation {
             &xy(&[meas.x_e[1].x, meas.x_e[1].y, 0.0]),
         )
         .map_or(f64::NAN, |f| f.dot(&f_meas));
-        let env = self.opts.scenario.environment();
-        let (penetration, normal) = match env {
-            Environment::None => (0.0, [0.0, 0.0]),
-            e => e.penetration([ps.x_t[0], ps.x_t[1]]),
+        let env = self.opts.scenario.surface();
+        let (penetration, normal) = if env.is_free_space() {
+            (0.0, [0.0, 0.0])
+        } else {
+            environment::penetration(&env, [ps.x_t[0], ps.x_t[1]])
         };
         let cf = ps.contact_force;
         let lambda_t_true = (cf[0] * cf[0] + cf[1] * cf[1]).sqrt();

@@ -7,9 +7,8 @@
 //! of the paper is an option.
 
 use ahpf_core::Surface;
-use nalgebra::Vector2;
 
-use crate::plant::{Environment, y0};
+use crate::environment::{self, y0};
 
 /// Which of the paper's scenarios.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -120,27 +119,13 @@ impl Scenario {
         }
     }
 
-    /// The environment the plant simulates.
-    pub fn environment(&self) -> Environment {
-        match self.id {
-            ScenarioId::S1 => Environment::None,
-            ScenarioId::S2 => Environment::s2_flat(),
-            ScenarioId::S3 => Environment::s3_disc(),
-        }
-    }
-
-    /// The surface the controller knows (assumption 3): the same geometry as the plant's.
+    /// The surface of the scenario: the environment the plant simulates and the controller
+    /// knows (assumption 3), one value for both.
     pub fn surface(&self) -> Surface<f64> {
-        match self.environment() {
-            Environment::None => Surface::None,
-            Environment::Flat { point, normal } => Surface::Flat {
-                point: Vector2::new(point[0], point[1]),
-                normal: Vector2::new(normal[0], normal[1]),
-            },
-            Environment::Disc { centre, radius } => Surface::Disc {
-                centre: Vector2::new(centre[0], centre[1]),
-                radius,
-            },
+        match self.id {
+            ScenarioId::S1 => Surface::None,
+            ScenarioId::S2 => environment::s2_flat(),
+            ScenarioId::S3 => environment::s3_disc(),
         }
     }
 
@@ -271,11 +256,11 @@ mod tests {
     fn contact_paths_lie_on_their_surfaces_after_the_blend() {
         for id in [ScenarioId::S2, ScenarioId::S3] {
             let s = Scenario::paper(id);
-            let env = s.environment();
+            let env = s.surface();
             for k in 10..100 {
                 let t = k as f64 * 0.1;
                 let d = s.desired(t);
-                let (pen, _) = env.penetration([d.x[0], d.x[1]]);
+                let (pen, _) = environment::penetration(&env, [d.x[0], d.x[1]]);
                 assert!(pen.abs() < 1e-12, "{id:?} t={t} pen={pen}");
             }
         }

@@ -222,45 +222,19 @@ pub struct Sensors {
 }
 
 impl Sensors {
-    /// Builds the sensors. Negative or non-finite noise levels and biases are replaced by 0
-    /// (use [`Sensors::try_new`] to reject them instead).
-    pub fn new(cfg: SensorConfig) -> Self {
-        let mut cfg = cfg;
-        let fix = |v: &mut f64| {
-            if !(v.is_finite() && *v >= 0.0) {
-                *v = 0.0;
-            }
-        };
-        fix(&mut cfg.vision_pos_noise_m);
-        fix(&mut cfg.vision_angle_noise_rad);
-        fix(&mut cfg.vision_vel_noise);
-        fix(&mut cfg.ft_force_noise_n);
-        fix(&mut cfg.ft_torque_noise_nm);
-        fix(&mut cfg.encoder_noise_rad);
-        fix(&mut cfg.encoder_rate_noise_rad_s);
-        for b in cfg.ft_bias.iter_mut().flatten() {
-            if !b.is_finite() {
-                *b = 0.0;
-            }
-        }
-        cfg.vision_dropouts
-            .retain(|(t0, t1)| !(t0.is_nan() || t1.is_nan()));
-        Sensors {
+    /// Builds the sensors, rejecting negative or non-finite noise levels, non-finite biases and
+    /// NaN dropout bounds (validated once here, so [`Sensors::read`] cannot fail).
+    ///
+    /// # Errors
+    /// [`SimError::InvalidConfig`] naming the offending field.
+    pub fn new(cfg: SensorConfig) -> Result<Self, SimError> {
+        cfg.validate()?;
+        Ok(Sensors {
             rng: Rng::new(cfg.seed),
             buffer: VecDeque::with_capacity(cfg.vision_latency_steps + 1),
             held: None,
             cfg,
-        }
-    }
-
-    /// Builds the sensors, rejecting negative or non-finite noise levels, non-finite biases and
-    /// NaN dropout bounds.
-    ///
-    /// # Errors
-    /// [`SimError::InvalidConfig`] naming the offending field.
-    pub fn try_new(cfg: SensorConfig) -> Result<Self, SimError> {
-        cfg.validate()?;
-        Ok(Sensors::new(cfg))
+        })
     }
 
     /// The configuration in use.

@@ -8,7 +8,9 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the equations here
 
-use ahpf_sim::plant::{Environment, Plant, PlantConfig, PlantState, SystemParams};
+use ahpf_core::surface::Surface;
+use ahpf_sim::environment;
+use ahpf_sim::plant::{Plant, PlantConfig, PlantState, SystemParams};
 
 fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
     a[0] * b[1] - a[1] * b[0]
@@ -186,7 +188,7 @@ fn wrist_wrenches_match_arm_inverse_dynamics_in_free_motion() {
 #[test]
 fn wrist_wrenches_match_arm_inverse_dynamics_in_contact() {
     // A flat surface (S2's slope) 2 mm into the tip: ~60 N of contact that varies as it moves.
-    let Environment::Flat { normal: n, .. } = Environment::s2_flat() else {
+    let Surface::Flat { normal: n, .. } = environment::s2_flat() else {
         panic!("flat")
     };
     let tip = Plant::new(PlantConfig::default())
@@ -195,8 +197,8 @@ fn wrist_wrenches_match_arm_inverse_dynamics_in_contact() {
         .x_t;
     let d0 = 2e-3;
     let cfg = PlantConfig {
-        environment: Environment::Flat {
-            point: [tip[0] + d0 * n[0], tip[1] + d0 * n[1]],
+        environment: Surface::Flat {
+            point: nalgebra::Vector2::new(tip[0] + d0 * n[0], tip[1] + d0 * n[1]),
             normal: n,
         },
         ..PlantConfig::default()

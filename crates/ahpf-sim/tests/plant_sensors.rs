@@ -53,7 +53,7 @@ fn exact(r: &Reading, s: &PlantState) -> bool {
 
 #[test]
 fn zero_noise_returns_the_state_exactly() {
-    let mut sens = Sensors::new(SensorConfig::default());
+    let mut sens = Sensors::new(SensorConfig::default()).expect("valid sensors");
     // A real plant state too, not only synthetic ones.
     let real = Plant::new(PlantConfig::default()).expect("plant").state();
     let r = sens.read(0.0, &real);
@@ -87,7 +87,7 @@ fn noise_statistics_match_the_configured_levels() {
         seed: 42,
         ..SensorConfig::default()
     };
-    let mut sens = Sensors::new(cfg.clone());
+    let mut sens = Sensors::new(cfg.clone()).expect("valid sensors");
     let s = state(3);
     let n = 20_000;
     let reads: Vec<Reading> = (0..n).map(|k| sens.read(k as f64 * 1e-3, &s)).collect();
@@ -120,8 +120,8 @@ fn noise_statistics_match_the_configured_levels() {
     let corr = a.iter().zip(&b).map(|(x, y)| x * y).sum::<f64>() / (n as f64 * 1e-6);
     assert!(corr.abs() < 0.05, "correlation {corr}");
     // Deterministic per seed, different across seeds.
-    let mut again = Sensors::new(cfg.clone());
-    let mut other = Sensors::new(SensorConfig { seed: 43, ..cfg });
+    let mut again = Sensors::new(cfg.clone()).expect("valid sensors");
+    let mut other = Sensors::new(SensorConfig { seed: 43, ..cfg }).expect("valid sensors");
     let r1 = again.read(0.0, &s);
     let r2 = other.read(0.0, &s);
     assert_eq!(r1, reads[0]);
@@ -134,7 +134,8 @@ fn latency_shifts_vision_by_exactly_n_steps() {
     let mut sens = Sensors::new(SensorConfig {
         vision_latency_steps: n,
         ..SensorConfig::default()
-    });
+    })
+    .expect("valid sensors");
     let ss = states(40);
     for (k, s) in ss.iter().enumerate() {
         let r = sens.read(k as f64 * 1e-3, s);
@@ -159,7 +160,8 @@ fn dropout_holds_the_last_frame() {
         vision_pos_noise_m: 1e-3,
         seed: 7,
         ..SensorConfig::default()
-    });
+    })
+    .expect("valid sensors");
     let ss = states(40);
     let mut last: Option<Reading> = None;
     for (k, s) in ss.iter().enumerate() {
@@ -183,19 +185,18 @@ fn dropout_holds_the_last_frame() {
 }
 
 #[test]
-fn invalid_sensor_config_is_rejected_by_try_new() {
+fn invalid_sensor_config_is_rejected_naming_the_field() {
     let bad = SensorConfig {
         ft_force_noise_n: -1.0,
         ..SensorConfig::default()
     };
-    assert!(Sensors::try_new(bad.clone()).is_err());
-    // `new` sanitises instead: the negative level becomes 0, i.e. exact.
-    let mut s = Sensors::new(bad);
-    let st = state(1);
-    assert_eq!(s.read(0.0, &st).f_e, st.f_e);
+    let Err(e) = Sensors::new(bad) else {
+        panic!("a negative noise level was accepted")
+    };
+    assert!(e.to_string().contains("ft_force_noise_n"), "{e}");
     let nan = SensorConfig {
         vision_pos_noise_m: f64::NAN,
         ..SensorConfig::default()
     };
-    assert!(Sensors::try_new(nan).is_err());
+    assert!(Sensors::new(nan).is_err());
 }

@@ -4,7 +4,9 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the equations here
 
-use ahpf_sim::plant::{Environment, Plant, PlantConfig, PlantState, SimError, SystemParams};
+use ahpf_core::surface::Surface;
+use ahpf_sim::environment;
+use ahpf_sim::plant::{Plant, PlantConfig, PlantState, SimError, SystemParams};
 
 const DEG: f64 = core::f64::consts::PI / 180.0;
 
@@ -192,15 +194,15 @@ fn wrench_distribution_follows_the_commanded_internal_force() {
 #[test]
 fn contact_force_is_stiffness_times_penetration_along_normal() {
     // A sloped ceiling (S2's normal) placed 1 mm into the tip at t = 0.
-    let s2 = Environment::s2_flat();
-    let Environment::Flat { normal: n, .. } = s2 else {
+    let s2 = environment::s2_flat();
+    let Surface::Flat { normal: n, .. } = s2 else {
         panic!("s2 is flat")
     };
     let plant0 = Plant::new(PlantConfig::default()).expect("plant");
     let tip = plant0.state().x_t;
     let d0 = 1e-3;
-    let env = Environment::Flat {
-        point: [tip[0] + d0 * n[0], tip[1] + d0 * n[1]],
+    let env = Surface::Flat {
+        point: nalgebra::Vector2::new(tip[0] + d0 * n[0], tip[1] + d0 * n[1]),
         normal: n,
     };
     let cfg = PlantConfig {
@@ -236,24 +238,26 @@ fn contact_force_is_stiffness_times_penetration_along_normal() {
     // include it.
     assert!(max_wrench_err(&s.f_e, &fe) < 2e-3);
     // Retracting the surface removes the force.
-    plant.set_environment(Environment::None);
+    plant.set_environment(Surface::None).expect("free space");
     let s_free = hold(&mut plant, fe, 1);
     assert_eq!(s_free.contact_force, [0.0, 0.0]);
-    let bad = Environment::Disc {
-        centre: [0.0, 0.0],
+    let bad = Surface::Disc {
+        centre: nalgebra::Vector2::new(0.0, 0.0),
         radius: -1.0,
     };
     assert!(matches!(
-        plant.try_set_environment(bad),
+        plant.set_environment(bad),
         Err(SimError::InvalidConfig(_))
     ));
+    // Rejected, not replaced: the plant keeps the free space it had.
+    assert_eq!(plant.config().environment, Surface::None);
 }
 
 #[test]
 fn deterministic_bit_identical_reruns() {
     let run = || {
         let cfg = PlantConfig {
-            environment: Environment::s3_disc(),
+            environment: environment::s3_disc(),
             ..PlantConfig::default()
         };
         let mut plant = Plant::new(cfg).expect("plant");
@@ -332,9 +336,9 @@ fn invalid_configs_are_rejected() {
         Err(SimError::InvalidConfig(_))
     ));
     let bad_env = PlantConfig {
-        environment: Environment::Flat {
-            point: [0.0, 1.0],
-            normal: [0.0, -2.0],
+        environment: Surface::Flat {
+            point: nalgebra::Vector2::new(0.0, 1.0),
+            normal: nalgebra::Vector2::new(0.0, -2.0),
         },
         ..PlantConfig::default()
     };

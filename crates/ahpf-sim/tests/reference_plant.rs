@@ -579,7 +579,9 @@ fn reference_converged_in_closed_loop() {
 
 mod vs_rapier {
     use super::*;
-    use ahpf_sim::plant::{Environment, Plant, PlantConfig, SystemParams};
+    use ahpf_core::surface::Surface;
+    use ahpf_sim::plant::{Plant, PlantConfig, SystemParams};
+    use nalgebra::Vector2;
 
     /// The rapier plant with `substeps` and otherwise the default solver settings.
     fn rapier(env: Env, substeps: usize) -> Plant {
@@ -596,9 +598,15 @@ mod vs_rapier {
     /// period are replaced by the test's).
     fn rapier_with(env: Env, cfg: PlantConfig) -> Plant {
         let environment = match env {
-            Env::None => Environment::None,
-            Env::Flat { point, normal } => Environment::Flat { point, normal },
-            Env::Disc { centre, radius } => Environment::Disc { centre, radius },
+            Env::None => Surface::None,
+            Env::Flat { point, normal } => Surface::Flat {
+                point: Vector2::from(point),
+                normal: Vector2::from(normal),
+            },
+            Env::Disc { centre, radius } => Surface::Disc {
+                centre: Vector2::from(centre),
+                radius,
+            },
         };
         Plant::new(PlantConfig {
             params: SystemParams::default(),

@@ -123,7 +123,7 @@ pub struct NoiseSettings {
 }
 
 impl NoiseSettings {
-    /// The sensor configuration, validated by `Sensors::try_new`.
+    /// The sensor configuration, validated by `Sensors::new`.
     pub fn build(&self) -> PyResult<SensorConfig> {
         let mut c = SensorConfig::default();
         for (slot, v) in [
@@ -155,7 +155,7 @@ impl NoiseSettings {
         if let Some(Seed(s)) = self.seed {
             c.seed = s;
         }
-        Sensors::try_new(c.clone()).map_err(|e| bad("noise", e))?;
+        Sensors::new(c.clone()).map_err(|e| bad("noise", e))?;
         Ok(c)
     }
 }

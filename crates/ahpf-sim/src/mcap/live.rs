@@ -141,7 +141,7 @@ impl LiveSink {
         self.samples = 0;
         self.started = None;
         scene::encode(
-            &scene::environment_scene(info.scenario.environment(), 0),
+            &scene::environment_scene(info.scenario.surface(), 0),
             &mut self.environment,
         )?;
         self.channels[ENVIRONMENT_CHANNEL]

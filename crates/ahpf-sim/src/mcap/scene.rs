@@ -11,8 +11,8 @@ use foxglove::messages::{
 };
 
 use super::McapTraceError;
-use crate::plant::Environment;
 use crate::trace::Sample;
+use ahpf_core::surface::Surface;
 
 /// Frame of every scene entity (the world plane, z = 0).
 pub const SCENE_FRAME: &str = "world";
@@ -146,11 +146,11 @@ pub fn robot_scene(s: &Sample, t_ns: u64) -> SceneUpdate {
 /// The surface: entity `environment` (no primitives in free space). A flat surface is drawn
 /// 1.2 m long with a lighter parallel line 2 cm inside it (the solid side); a disc as a
 /// 96-gon.
-pub fn environment_scene(env: Environment, t_ns: u64) -> SceneUpdate {
+pub fn environment_scene(env: Surface<f64>, t_ns: u64) -> SceneUpdate {
     use line_primitive::Type::{LineLoop, LineStrip};
     let lines = match env {
-        Environment::None => Vec::new(),
-        Environment::Flat { point, normal } => {
+        Surface::None => Vec::new(),
+        Surface::Flat { point, normal } => {
             let t = [-normal[1], normal[0]];
             let half = 0.6;
             let seg = |off: f64| {
@@ -168,7 +168,7 @@ pub fn environment_scene(env: Environment, t_ns: u64) -> SceneUpdate {
             .flatten()
             .collect()
         }
-        Environment::Disc { centre, radius } => {
+        Surface::Disc { centre, radius } => {
             let n = 96;
             let pts: Vec<[f64; 2]> = (0..n)
                 .map(|k| {
@@ -232,15 +232,15 @@ mod tests {
     #[test]
     fn the_environment_scene_draws_each_surface() {
         let count = |env| environment_scene(env, 0).entities[0].lines.len();
-        assert_eq!(count(Environment::None), 0);
-        let flat = Environment::Flat {
-            point: [0.0, 1.0],
-            normal: [0.0, -1.0],
+        assert_eq!(count(Surface::None), 0);
+        let flat = Surface::Flat {
+            point: nalgebra::Vector2::new(0.0, 1.0),
+            normal: nalgebra::Vector2::new(0.0, -1.0),
         };
         assert_eq!(count(flat), 2);
         let disc = environment_scene(
-            Environment::Disc {
-                centre: [0.0, 1.0],
+            Surface::Disc {
+                centre: nalgebra::Vector2::new(0.0, 1.0),
                 radius: 0.2,
             },
             0,

@@ -139,7 +139,7 @@ impl McapSink {
         };
         let mut buf = std::mem::take(&mut sink.buf);
         scene::encode(
-            &scene::environment_scene(info.scenario.environment(), 0),
+            &scene::environment_scene(info.scenario.surface(), 0),
             &mut buf,
         )?;
         sink.put(ENVIRONMENT_CHANNEL, 0, 0, &buf)?;
