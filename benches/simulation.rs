@@ -11,7 +11,7 @@
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-use ahpf::sim::{ControllerKind, RunOptions, ScenarioId, Simulation, run_scenario};
+use ahpf::sim::{RunOptions, ScenarioId, Scheme, Simulation, run_scenario};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 /// `sim_step/S2` walks t ∈ [2, 10) s of S2 (in contact after the approach) and rebuilds the
@@ -23,7 +23,7 @@ const TO_STEP: usize = 10_000;
 type Setting = Option<(usize, usize)>;
 
 fn s2_at(step: usize, setting: Setting) -> Simulation {
-    let mut opts = RunOptions::new(ScenarioId::S2, ControllerKind::Ahpf).expect("S2 options");
+    let mut opts = RunOptions::new(ScenarioId::S2, Scheme::Ahpf).expect("S2 options");
     if let Some((substeps, iterations)) = setting {
         opts.plant.substeps = substeps;
         opts.plant.solver_iterations = iterations;
@@ -91,7 +91,7 @@ fn scenario(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("S2_ahpf", |b| {
         b.iter(|| {
-            let r = run_scenario(ScenarioId::S2, ControllerKind::Ahpf).expect("S2 runs");
+            let r = run_scenario(ScenarioId::S2, Scheme::Ahpf).expect("S2 runs");
             assert!(r.fault.is_none(), "S2 with AHPF faulted: {:?}", r.fault);
             r.metrics
         })
@@ -99,7 +99,7 @@ fn scenario(c: &mut Criterion) {
     // The same at 1 substep × 8 iterations (the default during issue 11's measurements).
     g.bench_function("S2_ahpf_1x8", |b| {
         b.iter(|| {
-            let mut o = RunOptions::new(ScenarioId::S2, ControllerKind::Ahpf).expect("S2 options");
+            let mut o = RunOptions::new(ScenarioId::S2, Scheme::Ahpf).expect("S2 options");
             o.plant.substeps = 1;
             let r = Simulation::new(o)
                 .and_then(|s| s.run(None))

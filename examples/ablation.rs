@@ -15,14 +15,14 @@ use ahpf::core::config::{
 use ahpf::core::{Config, Gains, Scheme};
 use ahpf::sim::plant::SystemParams;
 use ahpf::sim::plants::off_design;
-use ahpf::sim::runner::{ControllerKind, RunOptions, RunResult, Simulation};
+use ahpf::sim::runner::{RunOptions, RunResult, Simulation};
 use ahpf::sim::scenario::ScenarioId;
 use rayon::prelude::*;
 
 /// One row of the ablation: a name and the configuration change it makes.
 struct Variant {
     name: &'static str,
-    kind: ControllerKind,
+    kind: Scheme,
     make: fn(Scheme) -> ConfigBuilder<f64>,
 }
 
@@ -31,7 +31,7 @@ fn paper(s: Scheme) -> ConfigBuilder<f64> {
 }
 
 fn variants() -> Vec<Variant> {
-    use ControllerKind::{Ahpf, Chpf};
+    use Scheme::{Ahpf, Chpf};
     let v = |name, kind, make| Variant { name, kind, make };
     vec![
         v("paper", Ahpf, paper),
@@ -77,12 +77,7 @@ fn variants() -> Vec<Variant> {
     ]
 }
 
-fn run(
-    id: ScenarioId,
-    kind: ControllerKind,
-    config: Config<f64>,
-    params: SystemParams,
-) -> RunResult {
+fn run(id: ScenarioId, kind: Scheme, config: Config<f64>, params: SystemParams) -> RunResult {
     let mut o = RunOptions::new(id, kind).expect("options");
     o.config = config;
     o.plant.params = params;
@@ -147,7 +142,7 @@ fn ablation() {
     let vs = variants();
     let results = grid(vs.len(), |i, id| {
         let v = &vs[i];
-        let cfg = (v.make)(v.kind.scheme()).build().expect("config");
+        let cfg = (v.make)(v.kind).build().expect("config");
         run(id, v.kind, cfg, SystemParams::default())
     });
     println!("## Ablation (rapier plant, window [5, 10] s)\n");
@@ -184,11 +179,7 @@ fn robustness() {
             let cfg = ConfigBuilder::preset(Preset::FullWrench, Scheme::Ahpf)
                 .build()
                 .expect("config");
-            (
-                i,
-                id,
-                run(id, ControllerKind::Ahpf, cfg, cases[i].params.clone()),
-            )
+            (i, id, run(id, Scheme::Ahpf, cfg, cases[i].params.clone()))
         })
         .collect();
     println!("\n## full-wrench on plants it was not tuned on (AHPF, window [5, 10] s)\n");

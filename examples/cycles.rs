@@ -6,7 +6,7 @@
 //! ```
 //!
 //! The gain preset defaults to `tuned` (the simulator's default); `consistent` also switches
-//! to `Sliding::ChainProjected`, as the simulator's `GainSet::Consistent` does.
+//! to `Sliding::ChainProjected`, as the simulator's `Preset::Consistent` does.
 //!
 //! Setup, identical for every `N`: the S2 closed loop (the rigid-body plant of
 //! `crates/ahpf-testbed/src/plant.rs`, tip in contact, every estimator running) is run with the chosen

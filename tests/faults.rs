@@ -11,7 +11,7 @@ use std::sync::OnceLock;
 
 use ahpf::core::config::ParamBounds;
 use ahpf::core::error::StepError;
-use ahpf::sim::runner::{ControllerKind, GainSet, Retraction, RunOptions, RunResult, Simulation};
+use ahpf::sim::runner::{Preset, Retraction, RunOptions, RunResult, Scheme, Simulation};
 use ahpf::sim::scenario::{OffsetStart, ScenarioId};
 use ahpf::sim::sensors::SensorConfig;
 use ahpf::sim::trace::Trace;
@@ -34,9 +34,9 @@ fn noisy(seed: u64) -> SensorConfig {
 
 /// The paper's law: these fault figures are pinned for it (the default law is checked in
 /// `tests/scenarios.rs`, `tests/robustness.rs`, `tests/soak.rs`).
-fn options(id: ScenarioId, c: ControllerKind) -> RunOptions {
+fn options(id: ScenarioId, c: Scheme) -> RunOptions {
     RunOptions::new(id, c)
-        .and_then(|o| o.with_gains(GainSet::Paper))
+        .and_then(|o| o.with_gains(Preset::Paper))
         .expect("options")
 }
 
@@ -83,11 +83,8 @@ fn nominal() -> &'static Nominal {
     N.get_or_init(|| {
         let mut all = Vec::new();
         for id in ScenarioId::ALL {
-            all.push((
-                format!("{} exact", id.name()),
-                options(id, ControllerKind::Ahpf),
-            ));
-            let mut o = options(id, ControllerKind::Ahpf);
+            all.push((format!("{} exact", id.name()), options(id, Scheme::Ahpf)));
+            let mut o = options(id, Scheme::Ahpf);
             o.sensors = noisy(1);
             all.push((format!("{} noisy", id.name()), o));
         }
@@ -260,7 +257,7 @@ fn sensor_noise_keeps_every_scenario_finite_bounded_and_within_3x_the_noise_free
         let (e, r) = (&n.exact[index(id)], &n.noisy[index(id)]);
         let label = format!("{} noisy", id.name());
         assert_clean(&label, r);
-        let cfg = options(id, ControllerKind::Ahpf).config;
+        let cfg = options(id, Scheme::Ahpf).config;
         estimates_within_bounds(&r.trace, cfg.bounds()).unwrap_or_else(|e| panic!("{label}: {e}"));
         torques_finite_and_limited(&r.trace, cfg.limits().tau_max.amax())
             .unwrap_or_else(|e| panic!("{label}: {e}"));
@@ -343,7 +340,7 @@ fn a_2_n_wrist_force_bias_degrades_the_forces_by_what_the_estimators_cannot_see_
     let mut all = Vec::new();
     for id in ScenarioId::ALL {
         for (axis, b) in biases {
-            let mut o = options(id, ControllerKind::Ahpf);
+            let mut o = options(id, Scheme::Ahpf);
             o.sensors.ft_bias = [[b[0], b[1], 0.0], [0.0; 3]];
             all.push((format!("{} bias 2 N {axis} on wrist 1", id.name()), o));
         }
@@ -354,7 +351,7 @@ fn a_2_n_wrist_force_bias_degrades_the_forces_by_what_the_estimators_cannot_see_
         let b = biases[k % 2].1;
         report(label, r);
         assert_clean(label, r);
-        let cfg = options(id, ControllerKind::Ahpf).config;
+        let cfg = options(id, Scheme::Ahpf).config;
         let tau_max = cfg.limits().tau_max.amax();
         estimates_within_bounds(&r.trace, cfg.bounds()).unwrap_or_else(|e| panic!("{label}: {e}"));
         torques_finite_and_limited(&r.trace, tau_max).unwrap_or_else(|e| panic!("{label}: {e}"));
@@ -415,7 +412,7 @@ fn a_2_n_wrist_force_bias_degrades_the_forces_by_what_the_estimators_cannot_see_
 fn a_saturating_transient_does_not_lock_the_loop_in_saturation() {
     use ahpf::core::Scheme;
     use ahpf::core::config::{ConfigBuilder, Gains};
-    let mut o = options(ScenarioId::S2, ControllerKind::Ahpf);
+    let mut o = options(ScenarioId::S2, Scheme::Ahpf);
     o.config = ConfigBuilder::paper(Scheme::Ahpf)
         .gains(Gains {
             gamma_t: 150.0,
@@ -453,7 +450,7 @@ fn a_saturating_transient_does_not_lock_the_loop_in_saturation() {
 #[test]
 fn a_50_ms_vision_dropout_in_s2_keeps_contact_and_the_errors_recover() {
     let nom = &nominal().noisy[index(ScenarioId::S2)];
-    let mut o = options(ScenarioId::S2, ControllerKind::Ahpf);
+    let mut o = options(ScenarioId::S2, Scheme::Ahpf);
     o.sensors = SensorConfig {
         vision_dropouts: vec![(5.0, 5.05)],
         ..noisy(1)
@@ -514,7 +511,7 @@ fn a_2_period_vision_latency_costs_only_the_lag_of_the_tip() {
     let n = nominal();
     let mut all = Vec::new();
     for id in ScenarioId::ALL {
-        let mut o = options(id, ControllerKind::Ahpf);
+        let mut o = options(id, Scheme::Ahpf);
         o.sensors.vision_latency_steps = LAG;
         all.push((format!("{} vision latency {LAG} periods", id.name()), o));
     }
@@ -522,7 +519,7 @@ fn a_2_period_vision_latency_costs_only_the_lag_of_the_tip() {
         let id = ScenarioId::ALL[k];
         report(label, r);
         assert_clean(label, r);
-        let cfg = options(id, ControllerKind::Ahpf).config;
+        let cfg = options(id, Scheme::Ahpf).config;
         estimates_within_bounds(&r.trace, cfg.bounds()).unwrap_or_else(|e| panic!("{label}: {e}"));
         torques_finite_and_limited(&r.trace, cfg.limits().tau_max.amax())
             .unwrap_or_else(|e| panic!("{label}: {e}"));
@@ -571,7 +568,7 @@ const RETRACTION_LABEL: &str = "S2 retraction 5 mm [5.0, 5.5) s";
 fn retraction_run() -> &'static (RunResult, ahpf::core::Config<f64>) {
     static R: OnceLock<(RunResult, ahpf::core::Config<f64>)> = OnceLock::new();
     R.get_or_init(|| {
-        let mut o = options(ScenarioId::S2, ControllerKind::Ahpf);
+        let mut o = options(ScenarioId::S2, Scheme::Ahpf);
         o.retraction = Some(Retraction {
             t0_s: 5.0,
             t1_s: 5.5,
@@ -693,7 +690,7 @@ fn contact_loss_does_not_wind_up_the_contact_integral() {
 fn the_raw_step_start_survives_or_faults_out_cleanly_and_never_commands_a_non_finite_torque() {
     let mut all = Vec::new();
     for id in ScenarioId::ALL {
-        for c in [ControllerKind::Ahpf, ControllerKind::Chpf] {
+        for c in [Scheme::Ahpf, Scheme::Chpf] {
             let mut o = options(id, c);
             o.scenario.offset_start = OffsetStart::Step;
             all.push((format!("{} {} raw step", id.name(), c.name()), o));
@@ -701,7 +698,7 @@ fn the_raw_step_start_survives_or_faults_out_cleanly_and_never_commands_a_non_fi
     }
     for (label, r) in run_all(all) {
         report(&label, &r);
-        let tau_max = options(ScenarioId::S1, ControllerKind::Ahpf)
+        let tau_max = options(ScenarioId::S1, Scheme::Ahpf)
             .config
             .limits()
             .tau_max

@@ -6,12 +6,12 @@
 use ahpf::core::Scheme;
 use ahpf::core::config::{ConfigBuilder, Preset};
 use ahpf::sim::plants::off_design;
-use ahpf::sim::runner::{ControllerKind, RunOptions, RunResult, Simulation};
+use ahpf::sim::runner::{RunOptions, RunResult, Simulation};
 use ahpf::sim::scenario::ScenarioId;
 use rayon::prelude::*;
 
 fn run(id: ScenarioId, params: ahpf::sim::plant::SystemParams) -> RunResult {
-    let mut o = RunOptions::new(id, ControllerKind::Ahpf).expect("options");
+    let mut o = RunOptions::new(id, Scheme::Ahpf).expect("options");
     o.config = ConfigBuilder::preset(Preset::FullWrench, Scheme::Ahpf)
         .build()
         .expect("config");

@@ -4,14 +4,14 @@
 use std::collections::HashMap;
 use std::sync::OnceLock;
 
-use ahpf::sim::runner::{ControllerKind, GainSet, RunOptions, RunResult, Simulation};
+use ahpf::sim::runner::{Preset, RunOptions, RunResult, Scheme, Simulation};
 use ahpf::sim::scenario::ScenarioId;
 
-fn run(id: ScenarioId, c: ControllerKind, gains: GainSet) -> RunResult {
+fn run(id: ScenarioId, c: Scheme, gains: Preset) -> RunResult {
     let mut opts = RunOptions::new(id, c)
         .and_then(|o| o.with_gains(gains))
         .expect("options");
-    if gains == GainSet::FullWrench {
+    if gains == Preset::FullWrench {
         // The sound-law bars are judged against the accurate plant (4 substeps: joints within
         // 1.3e-4 rad of the reference DAE, `crates/ahpf-sim/SPEED.md`; S1's tip within 22 % of
         // its converged reading). The default plant's S1 has its own test below.
@@ -23,15 +23,15 @@ fn run(id: ScenarioId, c: ControllerKind, gains: GainSet) -> RunResult {
         .expect("run")
 }
 
-type Key = (ScenarioId, ControllerKind, GainSet);
+type Key = (ScenarioId, Scheme, Preset);
 
 fn all_runs() -> &'static HashMap<Key, RunResult> {
     static RUNS: OnceLock<HashMap<Key, RunResult>> = OnceLock::new();
     RUNS.get_or_init(|| {
         let mut keys = Vec::new();
-        for g in GainSet::ALL {
+        for g in Preset::ALL {
             for id in ScenarioId::ALL {
-                for c in [ControllerKind::Ahpf, ControllerKind::Chpf] {
+                for c in [Scheme::Ahpf, Scheme::Chpf] {
                     keys.push((id, c, g));
                 }
             }
@@ -49,7 +49,7 @@ fn all_runs() -> &'static HashMap<Key, RunResult> {
     })
 }
 
-fn get(id: ScenarioId, c: ControllerKind, g: GainSet) -> &'static RunResult {
+fn get(id: ScenarioId, c: Scheme, g: Preset) -> &'static RunResult {
     &all_runs()[&(id, c, g)]
 }
 
@@ -57,15 +57,15 @@ fn m(v: Option<f64>, what: &str) -> f64 {
     v.unwrap_or_else(|| panic!("metric {what} missing"))
 }
 
-const GAINS: [GainSet; 4] = GainSet::ALL;
+const GAINS: [Preset; 4] = Preset::ALL;
 /// Substeps of the accurate plant setting (the landed default before the speed work).
 const ACCURATE_SUBSTEPS: usize = 4;
 
 #[test]
 fn s1_ahpf_tracks_the_tip_within_0_2_mm_and_the_squeeze_within_0_5_n_and_chpf_is_5x_worse() {
     for g in GAINS {
-        let a = &get(ScenarioId::S1, ControllerKind::Ahpf, g).metrics;
-        let c = &get(ScenarioId::S1, ControllerKind::Chpf, g).metrics;
+        let a = &get(ScenarioId::S1, Scheme::Ahpf, g).metrics;
+        let c = &get(ScenarioId::S1, Scheme::Chpf, g).metrics;
         let tip = m(a.tip_rms_mm, "tip");
         assert!(tip <= 0.2, "{g:?}: AHPF S1 tip RMS {tip} mm");
         assert!(m(a.internal_force_rms_n, "internal") <= 0.5, "{g:?}: {a:?}");
@@ -81,7 +81,7 @@ fn s1_ahpf_tracks_the_tip_within_0_2_mm_and_the_squeeze_within_0_5_n_and_chpf_is
 fn contact_scenarios_meet_the_tangential_contact_and_internal_force_bars_and_never_lose_contact() {
     for g in GAINS {
         for id in [ScenarioId::S2, ScenarioId::S3] {
-            let a = &get(id, ControllerKind::Ahpf, g).metrics;
+            let a = &get(id, Scheme::Ahpf, g).metrics;
             assert!(m(a.tip_tan_rms_mm, "tan") <= 0.5, "{id:?} {g:?}: {a:?}");
             assert!(
                 m(a.contact_force_rms_n, "contact") <= 0.5,
@@ -104,8 +104,8 @@ fn contact_scenarios_meet_the_tangential_contact_and_internal_force_bars_and_nev
 fn chpf_is_at_least_3x_worse_in_contact_or_internal_force_in_contact_scenarios() {
     for g in GAINS {
         for id in [ScenarioId::S2, ScenarioId::S3] {
-            let a = &get(id, ControllerKind::Ahpf, g).metrics;
-            let c = &get(id, ControllerKind::Chpf, g).metrics;
+            let a = &get(id, Scheme::Ahpf, g).metrics;
+            let c = &get(id, Scheme::Chpf, g).metrics;
             let contact = m(c.contact_force_rms_n, "c") >= 3.0 * m(a.contact_force_rms_n, "a");
             let internal = m(c.internal_force_rms_n, "c") >= 3.0 * m(a.internal_force_rms_n, "a");
             assert!(contact || internal, "{id:?} {g:?}: AHPF {a:?} CHPF {c:?}");
@@ -116,7 +116,7 @@ fn chpf_is_at_least_3x_worse_in_contact_or_internal_force_in_contact_scenarios()
 #[test]
 fn s1_rls_finds_the_true_com_and_mass_and_eq19_sits_on_the_contact_centroid() {
     for g in GAINS {
-        let r = get(ScenarioId::S1, ControllerKind::Ahpf, g);
+        let r = get(ScenarioId::S1, Scheme::Ahpf, g);
         assert!(
             m(r.metrics.com_rls_error_mm, "com rls") <= 2.0,
             "{g:?}: {:?}",
@@ -153,8 +153,8 @@ fn every_run_is_finite_fault_free_and_keeps_the_chain_closed_within_0_1_mm() {
 
 #[test]
 fn a_rerun_reproduces_the_trace_bit_for_bit() {
-    let again = run(ScenarioId::S2, ControllerKind::Ahpf, GainSet::Paper);
-    let first = get(ScenarioId::S2, ControllerKind::Ahpf, GainSet::Paper);
+    let again = run(ScenarioId::S2, Scheme::Ahpf, Preset::Paper);
+    let first = get(ScenarioId::S2, Scheme::Ahpf, Preset::Paper);
     assert_eq!(again.trace, first.trace);
     let mut a = again.metrics.clone();
     a.wall_s = None;
@@ -170,8 +170,8 @@ fn a_rerun_reproduces_the_trace_bit_for_bit() {
 #[test]
 fn consistent_gains_keep_the_uncontrolled_internal_wrench_below_2_5() {
     for id in ScenarioId::ALL {
-        for c in [ControllerKind::Ahpf, ControllerKind::Chpf] {
-            let r = get(id, c, GainSet::Consistent);
+        for c in [Scheme::Ahpf, Scheme::Chpf] {
+            let r = get(id, c, Preset::Consistent);
             let other = m(r.metrics.internal_other_rms, "other");
             assert!(other <= 2.5, "{id:?} {c:?}: internal other {other}");
         }
@@ -186,7 +186,7 @@ fn consistent_gains_keep_the_uncontrolled_internal_wrench_below_2_5() {
 #[test]
 fn full_wrench_controls_every_internal_direction_and_meets_the_sound_law_bars() {
     for id in ScenarioId::ALL {
-        let r = get(id, ControllerKind::Ahpf, GainSet::FullWrench);
+        let r = get(id, Scheme::Ahpf, Preset::FullWrench);
         let a = &r.metrics;
         assert!(m(a.internal_force_rms_n, "squeeze") <= 0.1, "{id:?}: {a:?}");
         assert!(m(a.internal_other_rms, "other") <= 0.1, "{id:?}: {a:?}");
@@ -214,15 +214,15 @@ fn full_wrench_controls_every_internal_direction_and_meets_the_sound_law_bars() 
 /// ablation's "CHPF + RLS" row): the force advantage is the identification's.
 #[test]
 fn full_wrench_fair_chpf_is_10x_worse_in_tip_and_contact_force() {
-    let a = &get(ScenarioId::S1, ControllerKind::Ahpf, GainSet::FullWrench).metrics;
-    let c = &get(ScenarioId::S1, ControllerKind::Chpf, GainSet::FullWrench).metrics;
+    let a = &get(ScenarioId::S1, Scheme::Ahpf, Preset::FullWrench).metrics;
+    let c = &get(ScenarioId::S1, Scheme::Chpf, Preset::FullWrench).metrics;
     assert!(
         m(c.tip_rms_mm, "c") >= 10.0 * m(a.tip_rms_mm, "a"),
         "{a:?} {c:?}"
     );
     for id in [ScenarioId::S2, ScenarioId::S3] {
-        let a = &get(id, ControllerKind::Ahpf, GainSet::FullWrench).metrics;
-        let c = &get(id, ControllerKind::Chpf, GainSet::FullWrench).metrics;
+        let a = &get(id, Scheme::Ahpf, Preset::FullWrench).metrics;
+        let c = &get(id, Scheme::Chpf, Preset::FullWrench).metrics;
         assert!(
             m(c.tip_tan_rms_mm, "c") >= 10.0 * m(a.tip_tan_rms_mm, "a"),
             "{id:?}: {a:?} {c:?}"
@@ -242,8 +242,8 @@ fn full_wrench_fair_chpf_is_10x_worse_in_tip_and_contact_force() {
 /// 0.017 converged; at 1 substep the plant alone adds enough to read 0.055).
 #[test]
 fn full_wrench_s1_tip_within_0_05_mm_at_the_default_plant_resolution() {
-    let opts = RunOptions::new(ScenarioId::S1, ControllerKind::Ahpf)
-        .and_then(|o| o.with_gains(GainSet::FullWrench))
+    let opts = RunOptions::new(ScenarioId::S1, Scheme::Ahpf)
+        .and_then(|o| o.with_gains(Preset::FullWrench))
         .expect("options");
     assert_eq!(
         opts.plant.substeps,
@@ -264,7 +264,7 @@ fn full_wrench_s1_tip_within_0_05_mm_at_the_default_plant_resolution() {
 #[test]
 fn paper_law_leaves_the_internal_moments_uncontrolled_as_the_paper_does() {
     for id in ScenarioId::ALL {
-        let a = &get(id, ControllerKind::Ahpf, GainSet::Paper).metrics;
+        let a = &get(id, Scheme::Ahpf, Preset::Paper).metrics;
         assert!(m(a.internal_other_rms, "other") > 5.0, "{id:?}: {a:?}");
         assert!(m(a.estimates_at_bound_s, "at bound") > 1.0, "{id:?}: {a:?}");
     }

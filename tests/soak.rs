@@ -16,7 +16,7 @@
 use std::time::Instant;
 
 use ahpf::core::config::{Bounds, ParamBounds};
-use ahpf::sim::runner::{ControllerKind, GainSet, RunOptions, Simulation};
+use ahpf::sim::runner::{Preset, RunOptions, Scheme, Simulation};
 use ahpf::sim::scenario::ScenarioId;
 use ahpf::sim::sensors::SensorConfig;
 use ahpf::sim::trace::Sample;
@@ -129,7 +129,7 @@ struct Soak {
 
 #[test]
 fn soak_600_s_of_noisy_s1_keeps_estimates_bounded_and_tracking_within_2x_the_first_window() {
-    let r = soak(GainSet::Paper);
+    let r = soak(Preset::Paper);
     let ((tip0, int0, _), (tip1, int1, _)) = (r.first, r.last);
     assert!(
         tip1 <= 2.0 * tip0,
@@ -146,7 +146,7 @@ fn soak_600_s_of_noisy_s1_keeps_estimates_bounded_and_tracking_within_2x_the_fir
 /// first window, or below 0.01 mm / 0.02 N of noise floor).
 #[test]
 fn soak_600_s_full_wrench_shows_no_drift() {
-    let r = soak(GainSet::FullWrench);
+    let r = soak(Preset::FullWrench);
     for ((name, a), (_, b)) in r.drift_first_half.iter().zip(&r.drift_second_half) {
         assert!(
             b <= a,
@@ -161,8 +161,8 @@ fn soak_600_s_full_wrench_shows_no_drift() {
     assert!(int1 <= (1.5 * int0).max(0.02), "squeeze {int1} vs {int0} N");
 }
 
-fn soak(gains: GainSet) -> Soak {
-    let mut o = RunOptions::new(ScenarioId::S1, ControllerKind::Ahpf)
+fn soak(gains: Preset) -> Soak {
+    let mut o = RunOptions::new(ScenarioId::S1, Scheme::Ahpf)
         .and_then(|o| o.with_gains(gains))
         .expect("options");
     o.scenario.duration_s = DURATION_S;

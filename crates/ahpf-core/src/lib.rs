@@ -14,6 +14,10 @@
 // `!(x > 0)` is used on purpose: unlike `x <= 0` it also rejects NaN.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+// The optional `clap` derive (host command lines only) names `::std`.
+#[cfg(feature = "clap")]
+extern crate std;
+
 pub mod config;
 pub mod error;
 pub mod estimators;

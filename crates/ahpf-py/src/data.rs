@@ -6,7 +6,7 @@
 use ahpf_core::config::paper_system;
 use ahpf_core::grasp::wrap_angle;
 use ahpf_sim::metrics::WINDOW_S;
-use ahpf_sim::{ControllerKind, GainSet, RunOptions, ScenarioId};
+use ahpf_sim::{Preset, RunOptions, ScenarioId, Scheme};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
@@ -40,8 +40,8 @@ fn paper_system_dict<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
 /// The defaults of a run (`RunOptions::new(S1, ahpf)`: what `Simulation()` and
 /// `ahpf-sim run` use when an option is not given).
 fn defaults_dict<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-    let o = RunOptions::new(ScenarioId::S1, ControllerKind::Ahpf)
-        .map_err(|e| crate::errors::run_error(&e))?;
+    let o =
+        RunOptions::new(ScenarioId::S1, Scheme::Ahpf).map_err(|e| crate::errors::run_error(&e))?;
     let d = PyDict::new(py);
     d.set_item("duration_s", o.scenario.duration_s)?;
     d.set_item("dt_s", o.plant.dt_s)?;
@@ -54,7 +54,7 @@ fn defaults_dict<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     d.set_item("object_mass_kg", o.plant.params.object_mass_kg)?;
     d.set_item("link_lengths_m", o.plant.params.link_lengths_m.to_vec())?;
     d.set_item("blend_s", 1.0)?;
-    d.set_item("gains", GainSet::default().name())?;
+    d.set_item("gains", Preset::default().name())?;
     d.set_item("metric_window_s", (WINDOW_S.0, WINDOW_S.1))?;
     d.set_item("max_duration_s", MAX_DURATION_S)?;
     Ok(d)

@@ -1,116 +1,16 @@
-//! Which controller and which of the core's presets a run uses, by the names the command
-//! line, the bindings and the MCAP run info spell.
+//! Which controller ([`Scheme`]) and which of the core's presets ([`Preset`]) a run uses: the
+//! core's own types (their names are what the command line, the bindings and the MCAP run
+//! info spell: [`Scheme::name`], [`Preset::name`]).
 
-use ahpf_core::config::{ConfigBuilder, Preset};
-use ahpf_core::{Config, Scheme};
-
-/// Which controller closes the loop.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
-pub enum ControllerKind {
-    /// The adaptive law.
-    Ahpf,
-    /// The non-adaptive comparison.
-    Chpf,
-}
-
-impl ControllerKind {
-    /// `"ahpf"` or `"chpf"`.
-    pub fn name(self) -> &'static str {
-        match self {
-            ControllerKind::Ahpf => "ahpf",
-            ControllerKind::Chpf => "chpf",
-        }
-    }
-
-    /// Parses `ahpf`/`chpf` (any case).
-    pub fn parse(s: &str) -> Option<Self> {
-        match s.to_ascii_lowercase().as_str() {
-            "ahpf" => Some(ControllerKind::Ahpf),
-            "chpf" => Some(ControllerKind::Chpf),
-            _ => None,
-        }
-    }
-
-    /// The core scheme.
-    pub fn scheme(self) -> Scheme {
-        match self {
-            ControllerKind::Ahpf => Scheme::Ahpf,
-            ControllerKind::Chpf => Scheme::Chpf,
-        }
-    }
-}
-
-/// Which gain set the default controller configuration uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
-pub enum GainSet {
-    /// The paper's gains (§5).
-    Paper,
-    /// The paper's gains with faster integral force action (see [`ahpf_core::Gains::tuned`]).
-    Tuned,
-    /// The paper's gains made consistent at the contact equilibrium ([`ahpf_core::Gains::consistent`]) and
-    /// the sliding variable projected onto the chain's motion space
-    /// ([`ahpf_core::config::Sliding::ChainProjected`]).
-    Consistent,
-    /// Every internal direction controlled, the contact law with a consistent equilibrium,
-    /// gated force terms, the identified COM ([`Preset::FullWrench`]).
-    FullWrench,
-}
-
-impl Default for GainSet {
-    /// The default law: [`GainSet::FullWrench`]. The paper's law stays one flag away
-    /// (`--gains paper`) and is reported beside it.
-    fn default() -> Self {
-        GainSet::FullWrench
-    }
-}
-
-impl GainSet {
-    /// `"paper"`, `"tuned"`, `"consistent"`.
-    pub fn name(self) -> &'static str {
-        match self {
-            GainSet::Paper => "paper",
-            GainSet::Tuned => "tuned",
-            GainSet::Consistent => "consistent",
-            GainSet::FullWrench => "full-wrench",
-        }
-    }
-
-    /// Parses the names above (any case).
-    pub fn parse(s: &str) -> Option<Self> {
-        match s.to_ascii_lowercase().as_str() {
-            "paper" => Some(GainSet::Paper),
-            "tuned" => Some(GainSet::Tuned),
-            "consistent" => Some(GainSet::Consistent),
-            "full-wrench" | "full_wrench" | "fullwrench" => Some(GainSet::FullWrench),
-            _ => None,
-        }
-    }
-
-    /// All presets.
-    pub const ALL: [GainSet; 4] = [
-        GainSet::Paper,
-        GainSet::Tuned,
-        GainSet::Consistent,
-        GainSet::FullWrench,
-    ];
-
-    /// The core preset this names.
-    pub fn preset(self) -> Preset {
-        match self {
-            GainSet::Paper => Preset::Paper,
-            GainSet::Tuned => Preset::Tuned,
-            GainSet::Consistent => Preset::Consistent,
-            GainSet::FullWrench => Preset::FullWrench,
-        }
-    }
-}
+use ahpf_core::Config;
+pub use ahpf_core::Scheme;
+use ahpf_core::config::ConfigBuilder;
+pub use ahpf_core::config::Preset;
 
 /// The controller configuration the scenarios use by default.
 pub fn default_controller_config(
-    kind: ControllerKind,
-    gains: GainSet,
+    scheme: Scheme,
+    preset: Preset,
 ) -> Result<Config<f64>, ahpf_core::ConfigError> {
-    ConfigBuilder::preset(gains.preset(), kind.scheme()).build()
+    ConfigBuilder::preset(preset, scheme).build()
 }

@@ -8,7 +8,7 @@ use ahpf_core::law::BoundTimes;
 use ahpf_core::{Config, Controller, Diagnostics, Measurement, Reference, State, StepError};
 use nalgebra::{Vector2, Vector3, Vector6};
 
-pub use crate::presets::{ControllerKind, GainSet, default_controller_config};
+pub use crate::presets::{Preset, Scheme, default_controller_config};
 
 use crate::environment;
 use crate::metrics::{self, ExtraMetrics, Metrics};
@@ -35,9 +35,9 @@ pub struct RunOptions {
     /// The scenario.
     pub scenario: Scenario,
     /// AHPF or CHPF.
-    pub controller: ControllerKind,
+    pub controller: Scheme,
     /// The controller configuration (default: [`default_controller_config`] with
-    /// [`GainSet::default`]).
+    /// [`Preset::default`]).
     pub config: Config<f64>,
     /// The plant (environment is taken from the scenario).
     pub plant: PlantConfig,
@@ -49,11 +49,11 @@ pub struct RunOptions {
 
 impl RunOptions {
     /// The paper scenario with the given controller, the default law
-    /// ([`GainSet::FullWrench`]; [`Self::with_gains`] picks another, e.g. the paper's), exact
+    /// ([`Preset::FullWrench`]; [`Self::with_gains`] picks another, e.g. the paper's), exact
     /// sensors.
-    pub fn new(id: ScenarioId, controller: ControllerKind) -> Result<Self, RunError> {
+    pub fn new(id: ScenarioId, controller: Scheme) -> Result<Self, RunError> {
         let config =
-            default_controller_config(controller, GainSet::default()).map_err(RunError::Config)?;
+            default_controller_config(controller, Preset::default()).map_err(RunError::Config)?;
         Ok(Self {
             scenario: Scenario::paper(id),
             controller,
@@ -65,7 +65,7 @@ impl RunOptions {
     }
 
     /// The same with another preset.
-    pub fn with_gains(mut self, gains: GainSet) -> Result<Self, RunError> {
+    pub fn with_gains(mut self, gains: Preset) -> Result<Self, RunError> {
         self.config =
             default_controller_config(self.controller, gains).map_err(RunError::Config)?;
         Ok(self)
@@ -202,7 +202,7 @@ impl Simulation {
         wall_s: Option<f64>,
     ) -> RunResult {
         let o = &self.opts;
-        let identifies = o.controller == ControllerKind::Ahpf || o.config.runs_rls();
+        let identifies = o.controller == Scheme::Ahpf || o.config.runs_rls();
         let (mut metrics, extra) = metrics::compute(
             &trace,
             o.scenario.id,
@@ -492,6 +492,6 @@ impl Simulation {
 pub const AT_BOUND_FROM_S: f64 = 1.0;
 
 /// Convenience: run one paper scenario with the default options.
-pub fn run_scenario(id: ScenarioId, controller: ControllerKind) -> Result<RunResult, RunError> {
+pub fn run_scenario(id: ScenarioId, controller: Scheme) -> Result<RunResult, RunError> {
     Simulation::new(RunOptions::new(id, controller)?)?.run(None)
 }

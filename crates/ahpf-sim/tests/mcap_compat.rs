@@ -5,7 +5,7 @@
 use std::collections::BTreeMap;
 
 use ahpf_sim::mcap::{CHANNELS, DATA_CHANNELS, TOPIC_ENVIRONMENT, TOPIC_SCENE, read_trace_file};
-use ahpf_sim::{ControllerKind, ScenarioId};
+use ahpf_sim::{ScenarioId, Scheme};
 use serde_json::Value;
 
 const FIXTURE: &[u8] = include_bytes!("data/pre_schema_S2_ahpf_0.1s.mcap");
@@ -56,7 +56,7 @@ fn a_trace_written_before_the_schema_change_reads_field_for_field() {
     assert!(file.messages_per_topic.contains_key(TOPIC_SCENE));
     let info = file.info.as_ref().expect("run info");
     assert_eq!(info.scenario.id, ScenarioId::S2);
-    assert_eq!(info.controller, ControllerKind::Ahpf);
+    assert_eq!(info.controller, Scheme::Ahpf);
     assert_eq!(info.scenario.duration_s, 0.1);
     assert_eq!(info.options["gains"], "paper");
     let m = file.metrics.as_ref().expect("metrics");

@@ -10,7 +10,7 @@ use ahpf_sim::mcap_trace::{
     CHANNELS, MESSAGES_PER_SAMPLE, McapOptions, McapSink, RunInfo, TOPIC_ENVIRONMENT, TOPIC_SCENE,
     TraceCompression, read_trace, read_trace_bytes, read_trace_file, time_ns,
 };
-use ahpf_sim::{ControllerKind, RunOptions, Sample, Scenario, ScenarioId, Simulation, Trace};
+use ahpf_sim::{RunOptions, Sample, Scenario, ScenarioId, Scheme, Simulation, Trace};
 use foxglove::Decode;
 use foxglove::messages::SceneUpdate;
 use mcap::read::Options as ReadOptions;
@@ -111,7 +111,7 @@ fn synthetic_trace(n: usize, seed: u64) -> Trace {
 }
 
 fn info(id: ScenarioId) -> RunInfo {
-    RunInfo::new(Scenario::paper(id), ControllerKind::Ahpf).with_option("test", Value::from(true))
+    RunInfo::new(Scenario::paper(id), Scheme::Ahpf).with_option("test", Value::from(true))
 }
 
 /// Bit-exact comparison (`Debug` prints every f64 in shortest round-trip form, −0 included).
@@ -272,12 +272,7 @@ fn non_finite_values_survive_and_the_scene_skips_them() {
     assert_eq!(scene.entities[0].lines.len(), 2);
 }
 
-fn short_run(
-    id: ScenarioId,
-    controller: ControllerKind,
-    duration_s: f64,
-    path: &PathBuf,
-) -> (Trace, u64) {
+fn short_run(id: ScenarioId, controller: Scheme, duration_s: f64, path: &PathBuf) -> (Trace, u64) {
     let mut opts = RunOptions::new(id, controller).expect("options");
     opts.scenario.duration_s = duration_s;
     let info = RunInfo::from_options(&opts);
@@ -296,7 +291,7 @@ fn short_run(
 #[test]
 fn a_short_run_reads_back_with_every_message_and_the_scene_is_foxglove() {
     let path = tmp("s2_ahpf.mcap");
-    let (trace, messages) = short_run(ScenarioId::S2, ControllerKind::Ahpf, 0.5, &path);
+    let (trace, messages) = short_run(ScenarioId::S2, Scheme::Ahpf, 0.5, &path);
     let n = trace.len();
     assert_eq!(n, 500);
     assert_eq!(messages as usize, n * MESSAGES_PER_SAMPLE + 1);
@@ -317,7 +312,7 @@ fn a_short_run_reads_back_with_every_message_and_the_scene_is_foxglove() {
     let info = file.info.expect("run info");
     assert_eq!(info.scenario.id, ScenarioId::S2);
     assert_eq!(info.scenario.duration_s, 0.5);
-    assert_eq!(info.controller, ControllerKind::Ahpf);
+    assert_eq!(info.controller, Scheme::Ahpf);
     assert!(info.options["dt_s"].as_f64().is_some());
     let m = file.metrics.expect("metrics");
     assert_eq!(m.scenario, "S2");
@@ -495,7 +490,7 @@ fn other_compressions_and_no_scene_read_back() {
 #[test]
 #[ignore = "diagnostics: a full 10 s run"]
 fn sizes_and_write_rate_of_a_10_s_run() {
-    let mut opts = RunOptions::new(ScenarioId::S3, ControllerKind::Ahpf).expect("options");
+    let mut opts = RunOptions::new(ScenarioId::S3, Scheme::Ahpf).expect("options");
     opts.scenario.duration_s = 10.0;
     let result = Simulation::new(opts.clone())
         .expect("sim")

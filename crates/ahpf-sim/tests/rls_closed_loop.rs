@@ -10,7 +10,7 @@
 use ahpf_core::config::Gains;
 use ahpf_core::estimators::RlsConfig;
 use ahpf_core::{ConfigBuilder, Scheme};
-use ahpf_sim::runner::{ControllerKind, RunOptions, Simulation};
+use ahpf_sim::runner::{RunOptions, Simulation};
 use ahpf_sim::scenario::ScenarioId;
 use ahpf_sim::sensors::SensorConfig;
 use nalgebra::{Matrix2, Vector2};
@@ -47,7 +47,7 @@ fn rot(a: f64) -> Matrix2<f64> {
 }
 
 fn run_s1(bias: [[f64; 3]; 2], seed: u64, rls: RlsConfig<f64>) -> Measured {
-    let mut opts = RunOptions::new(ScenarioId::S1, ControllerKind::Ahpf).expect("options");
+    let mut opts = RunOptions::new(ScenarioId::S1, Scheme::Ahpf).expect("options");
     opts.sensors = sensors(bias, seed);
     // The paper gains (the default) with the given RLS settings.
     opts.config = ConfigBuilder::paper(Scheme::Ahpf)
@@ -147,7 +147,7 @@ fn s2_bias_corrected_contact_estimate_stays_within_its_reported_bound() {
         ("xy-bias", [[2.0, 2.0, 0.2], [2.0, 2.0, 0.2]]),
     ];
     for (name, bias) in cases {
-        let mut opts = RunOptions::new(ScenarioId::S2, ControllerKind::Ahpf).expect("options");
+        let mut opts = RunOptions::new(ScenarioId::S2, Scheme::Ahpf).expect("options");
         opts.sensors = sensors(bias, 5);
         opts.config = ConfigBuilder::paper(Scheme::Ahpf)
             .gains(Gains::paper())

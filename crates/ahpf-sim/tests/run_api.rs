@@ -2,10 +2,10 @@
 //! gives the same run as a fresh one, and a sink receives every sample of the run.
 
 use ahpf_sim::runner::{RunError, SampleSink};
-use ahpf_sim::{ControllerKind, RunOptions, Sample, ScenarioId, Simulation};
+use ahpf_sim::{RunOptions, Sample, ScenarioId, Scheme, Simulation};
 
 fn opts() -> RunOptions {
-    let mut o = RunOptions::new(ScenarioId::S2, ControllerKind::Ahpf).expect("options");
+    let mut o = RunOptions::new(ScenarioId::S2, Scheme::Ahpf).expect("options");
     o.scenario.duration_s = 0.5;
     o
 }

@@ -2,15 +2,38 @@
 
 use nalgebra::RealField;
 
-/// Which law runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+/// Which law runs (the simulator's and the bindings' "controller").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Scheme {
     /// The adaptive law (eqs. 44–49) with every estimator running.
+    #[cfg_attr(feature = "clap", value(help = "The adaptive law"))]
     Ahpf,
     /// The paper's comparison: the same law with every adaptation gain zero, every estimate
     /// frozen at its initial value and the COM model frozen at its initial guess.
+    #[cfg_attr(feature = "clap", value(help = "The non-adaptive comparison"))]
     Chpf,
+}
+
+impl Scheme {
+    /// Both schemes.
+    pub const ALL: [Scheme; 2] = [Scheme::Ahpf, Scheme::Chpf];
+
+    /// `"ahpf"` or `"chpf"`, as the command line, the bindings and trace files spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Scheme::Ahpf => "ahpf",
+            Scheme::Chpf => "chpf",
+        }
+    }
+
+    /// Parses [`Self::name`] in any case.
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL
+            .into_iter()
+            .find(|k| k.name().eq_ignore_ascii_case(s))
+    }
 }
 
 /// How `R_t` (eqs. 58–59, garbled in the paper) is formed. Only `R_t J_tᵀ` is ever used.
@@ -165,19 +188,41 @@ impl<T: RealField + Copy> ContactHysteresis<T> {
 }
 
 /// Named controller presets (gains and law options together).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Preset {
     /// The paper's law and gains, faithfully ([`Gains::paper`](super::Gains::paper)).
+    #[cfg_attr(
+        feature = "clap",
+        value(help = "The paper's law and gains (§5), faithfully")
+    )]
     Paper,
     /// The paper's law with faster force integrals ([`Gains::tuned`](super::Gains::tuned)).
+    #[cfg_attr(
+        feature = "clap",
+        value(help = "The paper's law with faster integral force action")
+    )]
     Tuned,
     /// `γ_t = 0`, `β` ×10, `s` projected onto the chain's motion space ([`Gains::consistent`](super::Gains::consistent)).
+    #[cfg_attr(
+        feature = "clap",
+        value(help = "The paper's gains made consistent at the contact equilibrium, s projected")
+    )]
     Consistent,
     /// The default: every internal direction controlled, the position error projected on the
     /// surface tangent in contact, force terms gated by a hysteretic contact detector, the
     /// identified COM as the object's reference point, `s` projected onto the chain's motion
     /// space, with [`Gains::full_wrench`](super::Gains::full_wrench) (law README).
+    #[default]
+    #[cfg_attr(
+        feature = "clap",
+        value(
+            help = "The default: every internal direction controlled, a consistent contact \
+                    equilibrium, gated force terms, the identified payload",
+            alias = "full_wrench"
+        )
+    )]
     FullWrench,
 }
 
@@ -197,5 +242,16 @@ impl Preset {
             Preset::Consistent => "consistent",
             Preset::FullWrench => "full-wrench",
         }
+    }
+
+    /// Parses [`Self::name`] in any case, `_` for `-` accepted.
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|p| {
+            p.name().len() == s.len()
+                && p.name()
+                    .bytes()
+                    .zip(s.bytes())
+                    .all(|(a, b)| a.eq_ignore_ascii_case(&b) || (a == b'-' && b == b'_'))
+        })
     }
 }

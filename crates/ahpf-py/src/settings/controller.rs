@@ -5,7 +5,7 @@
 use ahpf_core::config::{ContactMass, ForceFeedforward, Limits, RtMode, Sliding};
 use ahpf_core::{Config, ConfigBuilder, Gains};
 use ahpf_sim::runner::default_controller_config;
-use ahpf_sim::{ControllerKind, GainSet};
+use ahpf_sim::{Preset, Scheme};
 use nalgebra::Vector6;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -20,24 +20,24 @@ choice!(
 
 impl SchemeName {
     /// The simulator's controller kind.
-    pub fn kind(self) -> ControllerKind {
+    pub fn kind(self) -> Scheme {
         match self {
-            SchemeName::Ahpf => ControllerKind::Ahpf,
-            SchemeName::Chpf => ControllerKind::Chpf,
+            SchemeName::Ahpf => Scheme::Ahpf,
+            SchemeName::Chpf => Scheme::Chpf,
         }
     }
 }
 
-/// A gain preset by name (`GainSet::ALL`: `paper`, `tuned`, `consistent`, `full-wrench`), as
+/// A gain preset by name (`Preset::ALL`: `paper`, `tuned`, `consistent`, `full-wrench`), as
 /// `ahpf-sim --gains` takes it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Preset(pub GainSet);
+pub struct PresetName(pub Preset);
 
-impl<'de> Deserialize<'de> for Preset {
+impl<'de> Deserialize<'de> for PresetName {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let s = String::deserialize(d)?;
-        GainSet::parse(&s.to_ascii_lowercase())
-            .map(Preset)
+        Preset::parse(&s.to_ascii_lowercase())
+            .map(PresetName)
             .ok_or_else(|| {
                 serde::de::Error::custom(format_args!(
                     "unknown gain preset `{s}`, expected one of: {}",
@@ -47,9 +47,9 @@ impl<'de> Deserialize<'de> for Preset {
     }
 }
 
-/// The names of the gain presets, in `GainSet::ALL` order.
+/// The names of the gain presets, in `Preset::ALL` order.
 pub fn preset_names() -> Vec<&'static str> {
-    GainSet::ALL.iter().map(|g| g.name()).collect()
+    Preset::ALL.iter().map(|g| g.name()).collect()
 }
 
 /// One list of the gains: the dict of overrides, applying it, reading gains back and the
@@ -62,7 +62,7 @@ macro_rules! gains_dict {
         #[serde(deny_unknown_fields)]
         pub struct GainsDict {
             /// The preset the overrides apply to (default: the simulator's default, `full-wrench`).
-            pub preset: Option<Preset>,
+            pub preset: Option<PresetName>,
             $(#[doc = $doc] pub $key: Option<Real>,)+
         }
 
@@ -279,7 +279,7 @@ pub struct ControllerSettings {
     pub scheme: Option<SchemeName>,
     /// A preset name or a dict of overrides (default: the simulator's default preset,
     /// `full-wrench`; `paper` is the paper's law).
-    pub gains: Option<NameOr<Preset, GainsDict>>,
+    pub gains: Option<NameOr<PresetName, GainsDict>>,
     /// `R_t`: `"identity"`, `"orthogonal"` or a dict (default: the preset's).
     pub rt: Option<NameOr<RtName, RtDict>>,
     /// `"paper"` or `"chain_projected"` (default: the preset's).
@@ -298,7 +298,7 @@ pub struct ControllerSettings {
 #[derive(Clone, Debug)]
 pub struct ConfigSpec {
     /// The gain preset the configuration starts from.
-    pub preset: GainSet,
+    pub preset: Preset,
     /// Gains changed from the preset's, by name.
     pub overrides: Vec<(&'static str, f64)>,
     /// The validated configuration.
@@ -322,9 +322,9 @@ impl ControllerSettings {
     pub fn build(&self) -> PyResult<ConfigSpec> {
         let scheme = self.scheme.unwrap_or(SchemeName::Ahpf);
         let (preset, dict) = match &self.gains {
-            None => (GainSet::default(), None),
+            None => (Preset::default(), None),
             Some(NameOr::Name(p)) => (p.0, None),
-            Some(NameOr::Dict(d)) => (d.preset.map_or_else(GainSet::default, |p| p.0), Some(d)),
+            Some(NameOr::Dict(d)) => (d.preset.map_or_else(Preset::default, |p| p.0), Some(d)),
         };
         let invalid = |e: &dyn std::fmt::Display| {
             PyValueError::new_err(format!("invalid controller configuration: {e}"))

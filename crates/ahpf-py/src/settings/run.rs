@@ -10,8 +10,8 @@ use serde::Deserialize;
 
 use super::bad;
 use super::controller::{
-    ContactMassName, ControllerSettings, FeedforwardName, GainsDict, LimitsDict, Preset, RtDict,
-    RtName, SchemeName, SlidingName,
+    ContactMassName, ControllerSettings, FeedforwardName, GainsDict, LimitsDict, PresetName,
+    RtDict, RtName, SchemeName, SlidingName,
 };
 use super::values::{Blend, Count, Finite, NameOr, PerArm3, Real, SecondsOrFalse, Seed, Vector};
 use crate::errors;
@@ -237,7 +237,7 @@ pub struct RunSettings {
     /// `"ahpf"` (default) or `"chpf"`.
     pub controller: Option<SchemeName>,
     /// See [`ControllerSettings::gains`].
-    pub gains: Option<NameOr<Preset, GainsDict>>,
+    pub gains: Option<NameOr<PresetName, GainsDict>>,
     /// See [`ControllerSettings::rt`].
     pub rt: Option<NameOr<RtName, RtDict>>,
     /// See [`ControllerSettings::sliding`].

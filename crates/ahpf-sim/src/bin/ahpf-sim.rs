@@ -19,7 +19,7 @@ use ahpf_sim::mcap::{LiveOptions, LiveSink, McapOptions, McapSink, McapSummary, 
 use ahpf_sim::metrics::markdown_table;
 use ahpf_sim::runner::SampleSink;
 use ahpf_sim::scenario::OffsetStart;
-use ahpf_sim::{ControllerKind, GainSet, Metrics, RunOptions, Sample, ScenarioId, Simulation};
+use ahpf_sim::{Metrics, Preset, RunOptions, Sample, ScenarioId, Scheme, Simulation};
 use clap::{ArgGroup, Args, Parser, Subcommand};
 use serde_json::json;
 
@@ -51,7 +51,7 @@ struct RunArgs {
     scenario: Option<ScenarioId>,
     /// The controller.
     #[arg(long, value_enum, ignore_case = true, requires = "scenario")]
-    controller: Option<ControllerKind>,
+    controller: Option<Scheme>,
     /// Run the six combinations S1..S3 x ahpf, chpf.
     #[arg(long, conflicts_with_all = ["scenario", "controller"])]
     all: bool,
@@ -62,8 +62,8 @@ struct RunArgs {
     #[arg(long)]
     json: bool,
     /// Controller gains.
-    #[arg(long, value_enum, ignore_case = true, default_value_t = GainSet::default())]
-    gains: GainSet,
+    #[arg(long, value_enum, ignore_case = true, default_value_t = Preset::default())]
+    gains: Preset,
     /// Physics substeps per 1 ms control period, 1 to 1000 (default: the plant's, 2).
     #[arg(long, value_name = "N", value_parser = parse_substeps)]
     substeps: Option<usize>,
@@ -123,12 +123,12 @@ fn parse_wait(v: &str) -> Result<f64, String> {
 
 impl RunArgs {
     /// The (scenario, controller) pairs to run.
-    fn runs(&self) -> Vec<(ScenarioId, ControllerKind)> {
+    fn runs(&self) -> Vec<(ScenarioId, Scheme)> {
         match (self.scenario, self.controller) {
             (Some(s), Some(c)) if !self.all => vec![(s, c)],
             _ => ScenarioId::ALL
                 .into_iter()
-                .flat_map(|id| [(id, ControllerKind::Ahpf), (id, ControllerKind::Chpf)])
+                .flat_map(|id| [(id, Scheme::Ahpf), (id, Scheme::Chpf)])
                 .collect(),
         }
     }
@@ -172,7 +172,7 @@ impl SampleSink for Sinks<'_> {
 fn run_one(
     args: &RunArgs,
     id: ScenarioId,
-    controller: ControllerKind,
+    controller: Scheme,
     live: Option<&mut LiveSink>,
 ) -> Result<Outcome, String> {
     let mut opts = RunOptions::new(id, controller)
@@ -352,15 +352,15 @@ mod tests {
             "run --scenario s2 --controller CHPF --json --gains=paper --substeps 8 --raw-step",
         )
         .expect("parses");
-        assert_eq!(a.runs(), vec![(ScenarioId::S2, ControllerKind::Chpf)]);
+        assert_eq!(a.runs(), vec![(ScenarioId::S2, Scheme::Chpf)]);
         assert!(a.json && a.raw_step);
-        assert_eq!(a.gains, GainSet::Paper);
+        assert_eq!(a.gains, Preset::Paper);
         assert_eq!(a.substeps, Some(8));
         assert_eq!(a.live, None);
         let a = parse("run --all --out /tmp/x --gains consistent --duration 0.5").expect("parses");
         assert_eq!(a.runs().len(), 6);
         assert_eq!(a.out, Some(PathBuf::from("/tmp/x")));
-        assert_eq!(a.gains, GainSet::Consistent);
+        assert_eq!(a.gains, Preset::Consistent);
         assert_eq!(a.duration, Some(0.5));
     }
 

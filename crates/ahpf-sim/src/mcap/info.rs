@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
 
 use super::{McapTraceError, fmt_err};
-use crate::runner::{ControllerKind, RunOptions};
+use crate::runner::{RunOptions, Scheme};
 use crate::scenario::Scenario;
 
 /// What a trace file says about its run.
@@ -16,7 +16,7 @@ pub struct RunInfo {
     /// The scenario.
     pub scenario: Scenario,
     /// AHPF or CHPF.
-    pub controller: ControllerKind,
+    pub controller: Scheme,
     /// Run options (a JSON object: gains, substeps, control period, configurations, …).
     pub options: Value,
 }
@@ -28,7 +28,7 @@ fn to_json<T: Serialize>(x: &T) -> Value {
 
 impl RunInfo {
     /// A scenario and controller with no options.
-    pub fn new(scenario: Scenario, controller: ControllerKind) -> Self {
+    pub fn new(scenario: Scenario, controller: Scheme) -> Self {
         Self {
             scenario,
             controller,
@@ -92,7 +92,7 @@ impl RunInfo {
             m.get(k)
                 .ok_or_else(|| McapTraceError::Format(format!("run metadata lacks `{k}`")))
         };
-        let controller = ControllerKind::parse(get("controller")?).ok_or_else(|| {
+        let controller = Scheme::parse(get("controller")?).ok_or_else(|| {
             McapTraceError::Format("unknown controller in the run metadata".into())
         })?;
         Ok(Self {
@@ -110,7 +110,7 @@ mod tests {
 
     #[test]
     fn options_are_json_and_the_record_round_trips() {
-        let opts = RunOptions::new(ScenarioId::S2, ControllerKind::Chpf).unwrap();
+        let opts = RunOptions::new(ScenarioId::S2, Scheme::Chpf).unwrap();
         let info = RunInfo::from_options(&opts).with_option("gains", json!("paper"));
         let o = &info.options;
         assert_eq!(o["substeps"], json!(opts.plant.substeps));
@@ -125,7 +125,7 @@ mod tests {
 
     #[test]
     fn configurations_are_recorded_as_json_objects_with_their_values() {
-        let mut opts = RunOptions::new(ScenarioId::S3, ControllerKind::Ahpf).unwrap();
+        let mut opts = RunOptions::new(ScenarioId::S3, Scheme::Ahpf).unwrap();
         opts.sensors.ft_bias = [[2.0, 0.0, 0.2], [0.0, -1.0, 0.0]];
         let o = RunInfo::from_options(&opts).options;
         let c = &o["controller_config"];
