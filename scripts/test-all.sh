@@ -39,6 +39,8 @@ if [ -f pyproject.toml ]; then
   rm -rf "$venv"
   python3 -m venv "$venv"
   "$venv/bin/python" -m pip install --quiet --upgrade pip
-  "$venv/bin/python" -m pip install --quiet ".[test]"
+  # With the bindings' `live` feature, so the live-server test runs too (a default wheel
+  # leaves it out to build faster: crates/ahpf-py/Cargo.toml).
+  MATURIN_PEP517_ARGS="--features live" "$venv/bin/python" -m pip install --quiet ".[test]"
   (cd python/tests && "../../$venv/bin/python" -m pytest -q)
 fi

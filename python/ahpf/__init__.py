@@ -25,10 +25,12 @@ from typing import Any, Dict, Iterable, List, Optional
 
 from . import _ahpf
 from ._ahpf import (
+    CHANNELS,
     DEFAULTS,
     ESTIMATE_KEYS,
     GAIN_KEYS,
     GAIN_PRESETS,
+    HAS_LIVE,
     PACKED_INPUTS,
     PAPER_SYSTEM,
     SPEC_KEYS,
@@ -96,6 +98,7 @@ def run(scenario: str = "S1", controller: str = "ahpf", **options: Any) -> Trace
 
 
 __all__ = [
+    "CHANNELS",
     "COLUMNS",
     "CONTROLLERS",
     "Controller",
@@ -104,6 +107,7 @@ __all__ = [
     "ESTIMATE_KEYS",
     "GAIN_KEYS",
     "GAIN_PRESETS",
+    "HAS_LIVE",
     "InternalError",
     "PACKED_INPUTS",
     "PAPER_SYSTEM",

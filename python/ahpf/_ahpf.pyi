@@ -87,6 +87,10 @@ __all__ = [
 ]
 
 __version__: str
+#: Whether this build serves ``Simulation(..., live=ADDR)`` (the wheel's ``live`` feature).
+HAS_LIVE: bool
+#: ``(topic, schema name)`` of every channel of a trace (MCAP file and live server).
+CHANNELS: List[Tuple[str, str]]
 GAIN_KEYS: List[str]
 GAIN_PRESETS: List[str]
 SPEC_KEYS: List[str]
@@ -368,14 +372,27 @@ class Simulation:
     ``object_inertia_kgm2``, ``link_masses_kg``, ``link_inertias_kgm2``, ``link_com_m``,
     ``contact_stiffness_n_per_m``, ``gravity_mps2``). ``retraction``: (t0 s, t1 s, distance
     m) the surface moves away unannounced.
+
+    ``live``: ``"host:port"`` (port 0: any free one; see :attr:`live_url`) serves the run's
+    channels (:data:`CHANNELS`) over the Foxglove WebSocket protocol while :meth:`run` goes
+    (open it in Foxglove: Open connection → Foxglove WebSocket); ``run`` starts once a client
+    subscribes, or after ``live_wait_s`` seconds (``None``: waits for one), paced to the wall
+    clock with ``live_realtime``. Needs a build with the ``live`` feature (:data:`HAS_LIVE`).
     """
 
     def __new__(
         cls,
         scenario: Literal["S1", "S2", "S3"] = "S1",
         controller: Literal["ahpf", "chpf"] = "ahpf",
+        *,
+        live: Optional[str] = None,
+        live_realtime: bool = False,
+        live_wait_s: Optional[float] = None,
         **options: Unpack[_SimulationOptions],
     ) -> Self: ...
+    @property
+    def live_url(self) -> Optional[str]:
+        """``ws://host:port`` of the live server (``None`` without ``live`` or after ``run``)."""
     def step(self) -> Dict[str, Any]:
         """One control period; the sample (``Trace`` column names). Raises ``StepError`` if
         the controller rejects its input (plant not advanced), ``SimulationError`` if the

@@ -314,3 +314,9 @@ def test_trace_helpers(tmp_path):
     assert back.equals(tr) and back.metrics == tr.metrics
     with pytest.raises(ValueError, match="columns"):
         ahpf.Trace({"t_s": [0.0]})
+
+
+@pytest.mark.skipif(ahpf.HAS_LIVE, reason="this build has the live server")
+def test_live_without_the_feature_is_a_clear_error():
+    with pytest.raises(RuntimeError, match="live"):
+        ahpf.Simulation("S1", live="127.0.0.1:0")

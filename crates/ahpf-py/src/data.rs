@@ -65,6 +65,7 @@ pub fn add(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     let cols = columns();
     m.add("GAIN_KEYS", GAIN_KEYS.to_vec())?;
+    m.add("CHANNELS", ahpf_sim::mcap::CHANNELS.to_vec())?;
     m.add("GAIN_PRESETS", preset_names())?;
     m.add("SPEC_KEYS", struct_fields::<RunSettings>())?;
     m.add("ESTIMATE_KEYS", crate::convert::STATE_KEYS.to_vec())?;

@@ -55,6 +55,7 @@ fn _test_panic(py: Python<'_>, where_: &str) -> PyResult<()> {
 fn _ahpf(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("HAS_LIVE", sim::HAS_LIVE)?;
     m.add_class::<controller::Controller>()?;
     m.add_class::<surface::Surface>()?;
     m.add_class::<scenario::Scenario>()?;

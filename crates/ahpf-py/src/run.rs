@@ -5,9 +5,9 @@ use std::path::{Path, PathBuf};
 
 use ahpf_sim::mcap_trace::{McapOptions, McapSink, RunInfo};
 use ahpf_sim::plant::SimError;
-use ahpf_sim::runner::{RunError, RunResult};
+use ahpf_sim::runner::{RunError, RunResult, SampleSink};
 use ahpf_sim::scenario::OffsetStart;
-use ahpf_sim::{RunOptions, Simulation as SimSimulation, Trace};
+use ahpf_sim::{RunOptions, Sample, Simulation as SimSimulation, Trace};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use serde_json::json;
@@ -65,10 +65,32 @@ fn mcap_err(path: &Path, e: impl std::fmt::Display) -> RunError {
     RunError::Sim(SimError::Internal(format!("{}: {e}", path.display())))
 }
 
+/// Every sample to the MCAP file and to a second sink (the live server), if any.
+struct Tee<'a, 'b> {
+    mcap: Option<&'a mut McapSink>,
+    other: Option<&'b mut (dyn SampleSink + 'b)>,
+}
+
+impl SampleSink for Tee<'_, '_> {
+    fn write(&mut self, sample: &Sample) -> std::io::Result<()> {
+        if let Some(s) = self.other.as_deref_mut() {
+            s.write(sample)?;
+        }
+        if let Some(s) = self.mcap.as_deref_mut() {
+            s.write(sample)?;
+        }
+        Ok(())
+    }
+}
+
 /// Runs `sim` (built from `spec.opts`, possibly advanced by `step()` calls) to the
-/// scenario's end with `Simulation::run_to_end`, writing the MCAP trace if asked: exactly
-/// the path of `ahpf-sim run --out`.
-pub fn run_to_end(spec: &RunSpec, sim: &mut SimSimulation) -> Result<Outcome, RunError> {
+/// scenario's end with `Simulation::run_to_end`, writing the MCAP trace if asked (exactly
+/// the path of `ahpf-sim run --out`) and every sample to `other` too (the live server).
+pub fn run_to_end<'o>(
+    spec: &RunSpec,
+    sim: &mut SimSimulation,
+    other: Option<&'o mut (dyn SampleSink + 'o)>,
+) -> Result<Outcome, RunError> {
     let info = spec.info();
     let mut sink = match &spec.mcap {
         Some(path) => Some(
@@ -76,10 +98,15 @@ pub fn run_to_end(spec: &RunSpec, sim: &mut SimSimulation) -> Result<Outcome, Ru
         ),
         None => None,
     };
-    let result = sim.run_to_end(
-        sink.as_mut()
-            .map(|s| s as &mut dyn ahpf_sim::runner::SampleSink),
-    )?;
+    let result = if sink.is_none() && other.is_none() {
+        sim.run_to_end(None)?
+    } else {
+        let mut tee = Tee {
+            mcap: sink.as_mut(),
+            other,
+        };
+        sim.run_to_end(Some(&mut tee))?
+    };
     if let (Some(mut s), Some(path)) = (sink, &spec.mcap) {
         s.write_metrics(&result.metrics)
             .map_err(|e| mcap_err(path, e))?;
@@ -90,7 +117,7 @@ pub fn run_to_end(spec: &RunSpec, sim: &mut SimSimulation) -> Result<Outcome, Ru
 
 /// Builds and runs `spec` from the start.
 pub fn run_spec(spec: &RunSpec) -> Result<Outcome, RunError> {
-    run_to_end(spec, &mut SimSimulation::new(spec.opts.clone())?)
+    run_to_end(spec, &mut SimSimulation::new(spec.opts.clone())?, None)
 }
 
 /// The run description as a dict (`controller` as `ahpf`/`chpf`, as in the MCAP record).

@@ -31,11 +31,62 @@ fn path_arg(p: &Bound<'_, PyAny>, name: &str) -> PyResult<PathBuf> {
     })
 }
 
+/// The Foxglove WebSocket server of a `Simulation(..., live=ADDR)` and how `run()` uses it.
+#[cfg(feature = "live")]
+struct Live {
+    sink: ahpf_sim::mcap::live::LiveSink,
+    /// How long `run()` waits for a client to subscribe (`None`: until one does).
+    wait: Option<std::time::Duration>,
+}
+
+#[cfg(not(feature = "live"))]
+struct Live;
+
+/// Starts the live server (`live`: `host:port`, port 0 for any free one).
+#[cfg(feature = "live")]
+fn start_live(live: &str, realtime: bool, wait_s: Option<f64>) -> PyResult<Live> {
+    use ahpf_sim::mcap::live::{LiveOptions, LiveSink};
+    let addr: std::net::SocketAddr = live.parse().map_err(|_| {
+        PyValueError::new_err(format!(
+            "argument `live` must be an address `host:port` (port 0: any free port), got {live:?}"
+        ))
+    })?;
+    let wait = match wait_s {
+        None => None,
+        Some(s) if s.is_finite() && s >= 0.0 => Some(std::time::Duration::from_secs_f64(s)),
+        Some(s) => {
+            return Err(PyValueError::new_err(format!(
+                "argument `live_wait_s` must be finite and >= 0 (or None: until a client \
+                 subscribes), got {s}"
+            )));
+        }
+    };
+    let sink = LiveSink::start(LiveOptions {
+        addr,
+        realtime,
+        ..LiveOptions::default()
+    })
+    .map_err(|e| PyRuntimeError::new_err(format!("cannot start the live server at {addr}: {e}")))?;
+    Ok(Live { sink, wait })
+}
+
+#[cfg(not(feature = "live"))]
+fn start_live(_: &str, _: bool, _: Option<f64>) -> PyResult<Live> {
+    Err(PyRuntimeError::new_err(
+        "this build of ahpf has no live server (`ahpf.HAS_LIVE` is False): install with \
+         MATURIN_PEP517_ARGS=\"--features live\" pip install .",
+    ))
+}
+
+/// Whether this build serves `Simulation(..., live=...)`.
+pub const HAS_LIVE: bool = cfg!(feature = "live");
+
 /// A closed-loop simulation of one scenario: plant, sensors and controller.
 #[pyclass(module = "ahpf._ahpf")]
 pub struct Simulation {
     spec: RunSpec,
     sim: Option<SimSimulation>,
+    live: Option<Live>,
     fault: Option<(f64, ahpf_core::StepError)>,
     finished: bool,
 }
@@ -70,11 +121,22 @@ impl Simulation {
 #[pymethods]
 impl Simulation {
     #[new]
-    #[pyo3(signature = (scenario="S1", controller="ahpf", **options))]
+    #[pyo3(signature = (
+        scenario="S1",
+        controller="ahpf",
+        *,
+        live=None,
+        live_realtime=false,
+        live_wait_s=None,
+        **options
+    ))]
     fn new<'py>(
         py: Python<'py>,
         scenario: &str,
         controller: &str,
+        live: Option<&str>,
+        live_realtime: bool,
+        live_wait_s: Option<f64>,
         options: Option<&Bound<'py, PyDict>>,
     ) -> PyResult<Self> {
         let kw = settings::kwargs_dict(
@@ -95,9 +157,13 @@ impl Simulation {
         let sim = errors::guard("Simulation()", || {
             SimSimulation::new(spec.opts.clone()).map_err(|e| errors::run_error(&e))
         })?;
+        let live = live
+            .map(|a| start_live(a, live_realtime, live_wait_s))
+            .transpose()?;
         Ok(Self {
             spec,
             sim: Some(sim),
+            live,
             fault: None,
             finished: false,
         })
@@ -151,8 +217,10 @@ impl Simulation {
             .take()
             .ok_or_else(|| PyRuntimeError::new_err("no simulation"))?;
         self.finished = true;
-        let outcome =
-            py.detach(move || catch_unwind(AssertUnwindSafe(move || run_to_end(&spec, &mut sim))));
+        let live = self.live.take();
+        let outcome = py.detach(move || {
+            catch_unwind(AssertUnwindSafe(move || run_live(&spec, &mut sim, live)))
+        });
         let outcome = match outcome {
             Err(p) => {
                 return Err(errors::InternalError::new_err(format!(
@@ -205,6 +273,16 @@ impl Simulation {
     #[getter]
     fn dt_s(&self) -> f64 {
         self.spec.opts.plant.dt_s
+    }
+
+    /// The live server's address to give Foxglove (`ws://host:port`), or `None` without
+    /// `live=` or once `run()` has ended it.
+    #[getter]
+    fn live_url(&self) -> Option<String> {
+        #[cfg(feature = "live")]
+        return self.live.as_ref().map(|l| l.sink.url());
+        #[cfg(not(feature = "live"))]
+        return None;
     }
 
     /// The scenario.
@@ -267,6 +345,37 @@ impl Simulation {
             self.recorded().len()
         )
     }
+}
+
+/// `run_to_end`, streaming to the live server if there is one: the run starts once a client
+/// subscribes (or the wait ends), and the server stops after the run, giving the clients a
+/// moment to take the last messages.
+#[cfg(feature = "live")]
+fn run_live(
+    spec: &RunSpec,
+    sim: &mut SimSimulation,
+    live: Option<Live>,
+) -> Result<crate::run::Outcome, ahpf_sim::runner::RunError> {
+    use ahpf_sim::runner::RunError;
+    let Some(mut live) = live else {
+        return run_to_end(spec, sim, None);
+    };
+    live.sink
+        .begin_run(&spec.info())
+        .map_err(|e| RunError::Sink(e.to_string()))?;
+    live.sink.wait_for_subscriber(live.wait);
+    let out = run_to_end(spec, sim, Some(&mut live.sink));
+    live.sink.stop(std::time::Duration::from_millis(300));
+    out
+}
+
+#[cfg(not(feature = "live"))]
+fn run_live(
+    spec: &RunSpec,
+    sim: &mut SimSimulation,
+    _: Option<Live>,
+) -> Result<crate::run::Outcome, ahpf_sim::runner::RunError> {
+    run_to_end(spec, sim, None)
 }
 
 fn sim_time(sim: Option<&SimSimulation>) -> f64 {
