@@ -4,148 +4,24 @@
 //! Defaults are the paper's (§5): gains, the initial estimates 0.8× the plant's values, and
 //! the damping of eq. 27. Where a paper value is unusable at 1 kHz the tuned preset says why.
 
-use nalgebra::{RealField, SVector, Vector2, Vector3, Vector6};
+use nalgebra::RealField;
 
 use crate::error::ConfigError;
-use crate::estimators::{InertialEstimate, RlsConfig};
+use crate::estimators::RlsConfig;
 use crate::kinematics::DualArm;
-use crate::regressors::{arm_dynamics_parameters, lumped_lengths, object_parameters};
 
+mod bounds;
 mod gains;
 mod options;
+mod paper;
 
+pub use bounds::{Bounds, InitialEstimates, Limits, ParamBounds};
 pub use gains::Gains;
 pub use options::{
     ContactDetection, ContactHysteresis, ContactMass, ForceFeedforward, InternalControl,
     ObjectFrame, PositionError, Preset, RtMode, Scheme, Sliding,
 };
-
-/// Initial values of every estimate.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
-pub struct InitialEstimates<T: RealField + Copy> {
-    /// `θ̂_k(0)`: the six link lengths, m.
-    pub theta_k: Vector6<T>,
-    /// `θ̂_d(0)` per arm (regressors.md §1 lumped parameters).
-    pub theta_d: [SVector<T, 9>; 2],
-    /// `θ̂_Jod(0) = (m̂_o ϑ; Î_o ϑ)`.
-    pub theta_jod: SVector<T, 14>,
-    /// `θ̂_ft(0) = ϑ` (first entry the known constant 1, frozen).
-    pub theta_ft: SVector<T, 7>,
-    /// `θ̂_fI(0) = ϑ` (first entry frozen).
-    pub theta_fi: SVector<T, 7>,
-    /// `f̂(0)` of eq. 19, object frame, m (zero: start at the centroid).
-    pub com_f_hat: [Vector2<T>; 3],
-    /// Starting guess of the RLS identification (mass, tip→COM, inertia).
-    pub inertial: InertialEstimate<T>,
-}
-
-/// Box bounds `[lo, hi]` for one parameter vector (projection, on by default).
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
-pub struct Bounds<T: RealField + Copy, const N: usize> {
-    /// Lower bounds.
-    pub lo: SVector<T, N>,
-    /// Upper bounds.
-    pub hi: SVector<T, N>,
-}
-
-impl<T: RealField + Copy, const N: usize> Bounds<T, N> {
-    /// Bounds `[a·v, b·v]` (ordered per entry) around a nominal `v`.
-    pub fn around(v: &SVector<T, N>, a: T, b: T) -> Self {
-        let lo = v.map(|x| (x * a).min(x * b));
-        let hi = v.map(|x| (x * a).max(x * b));
-        Self { lo, hi }
-    }
-
-    /// Projects `v` onto the box.
-    #[inline]
-    pub fn project(&self, v: &SVector<T, N>) -> SVector<T, N> {
-        SVector::<T, N>::from_fn(|i, _| {
-            let x = v.get(i).copied().unwrap_or_else(T::zero);
-            let lo = self.lo.get(i).copied().unwrap_or_else(T::zero);
-            let hi = self.hi.get(i).copied().unwrap_or_else(T::zero);
-            x.max(lo).min(hi)
-        })
-    }
-
-    fn valid(&self) -> bool {
-        self.lo
-            .iter()
-            .zip(self.hi.iter())
-            .all(|(l, h)| l.is_finite() && h.is_finite() && l <= h)
-    }
-
-    fn contains(&self, v: &SVector<T, N>) -> bool {
-        v.iter()
-            .zip(self.lo.iter().zip(self.hi.iter()))
-            .all(|(x, (l, h))| l <= x && x <= h)
-    }
-}
-
-/// Parameter projection bounds for every estimate (issue: estimates never leave them).
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
-pub struct ParamBounds<T: RealField + Copy> {
-    /// Link lengths.
-    pub theta_k: Bounds<T, 6>,
-    /// Arm dynamics, per arm.
-    pub theta_d: [Bounds<T, 9>; 2],
-    /// Object dynamics.
-    pub theta_jod: Bounds<T, 14>,
-    /// Contact-force regressor parameters.
-    pub theta_ft: Bounds<T, 7>,
-    /// Internal-force regressor parameters.
-    pub theta_fi: Bounds<T, 7>,
-    /// Identified object mass `[lo, hi]`, kg.
-    pub mass_kg: (T, T),
-    /// Largest identified tip→COM distance, m.
-    pub max_tip_to_com_m: T,
-}
-
-/// Input limits and safety settings.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
-pub struct Limits<T: RealField + Copy> {
-    /// Largest accepted `dt`, s (typical 0.01).
-    pub dt_max_s: T,
-    /// Joint range, rad (lower, upper).
-    pub joint_lo: Vector6<T>,
-    /// Joint range upper bounds, rad.
-    pub joint_hi: Vector6<T>,
-    /// Torque limit per joint, N·m (saturation with anti-windup; typical 100).
-    pub tau_max: Vector6<T>,
-    /// Largest accepted joint rate magnitude, rad/s (typical 20).
-    pub max_joint_rate_rad_s: T,
-    /// Largest accepted vision linear speed, m/s (typical 5).
-    pub max_vision_speed_m_s: T,
-    /// Largest accepted vision angular rate, rad/s (typical 20).
-    pub max_vision_rate_rad_s: T,
-    /// Largest accepted wrist force magnitude, N (typical 500).
-    pub max_wrist_force_n: T,
-    /// Largest accepted wrist torque magnitude, N·m (typical 100).
-    pub max_wrist_torque_nm: T,
-    /// Smallest accepted distance between the grasp points, m (typical 0.01).
-    pub min_grasp_distance_m: T,
-    /// Nominal grasp distance and tolerance, m: vision poses further off are rejected.
-    pub grasp_distance_m: Option<(T, T)>,
-    /// Nominal distance from the grasp midpoint to the tip and tolerance, m: a tip pose
-    /// further off is rejected as inconsistent with the grasp.
-    pub tip_distance_m: Option<(T, T)>,
-    /// Contact detected when `λ̂_t` exceeds this, N (typical 1). The contact-force integral
-    /// only integrates in contact and decays otherwise, so it cannot wind up in free flight.
-    pub contact_threshold_n: T,
-    /// Out of contact the contact-force integral may only build up to the value whose
-    /// reference-velocity term `β Δλ_Ft` (eq. 25) moves the tip into the surface at this
-    /// speed, m/s (typical 0.005); above it, it decays. It lets the loop find the surface
-    /// (without it the adaptive terms learn to hold the tip exactly on the surface path and the
-    /// force never builds: a deadlock seen in S2) and bounds the wind-up when contact is lost.
-    pub approach_speed_m_s: T,
-    /// Decay rate of the contact-force integral out of contact, 1/s (typical 10).
-    pub contact_integral_leak_per_s: T,
-    /// Bound on both force-error integrals `|Δλ_F|`, N·s (typical 20).
-    pub max_force_integral_ns: T,
-}
+pub use paper::paper_system;
 
 /// A validated controller configuration. Build it with [`ConfigBuilder`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -254,135 +130,7 @@ pub struct ConfigBuilder<T: RealField + Copy> {
     pub config: Config<T>,
 }
 
-/// The plant values of the paper system (design note §1), from which the paper's
-/// uncertainty set (0.8×) is formed.
-pub mod paper_system {
-    /// Link lengths of each arm, m.
-    pub const LINK_LENGTHS_M: [f64; 3] = [0.400, 0.285, 0.220];
-    /// Link masses of each arm, kg.
-    pub const LINK_MASSES_KG: [f64; 3] = [2.0, 1.5, 1.0];
-    /// Object mass, kg.
-    pub const OBJECT_MASS_KG: f64 = 1.0;
-    /// Object inertia about its COM, kg·m².
-    pub const OBJECT_INERTIA_KGM2: f64 = 0.02;
-    /// The paper's uncertainty: every estimate starts at this fraction of the true value.
-    pub const INITIAL_FRACTION: f64 = 0.8;
-    /// Tip→centroid of the three contact points at t = 0 (object frame), m: where eq. 19
-    /// places the COM, and the RLS starting guess.
-    pub const TIP_TO_CENTROID_M: [f64; 2] = [0.0, -0.199367];
-    /// Distance between the grasp points, m.
-    pub const GRASP_DISTANCE_M: f64 = 0.300;
-    /// Distance from the grasp midpoint to the tip, m (|(−0.03, 0.21796) − (−0.03, −0.08109)|).
-    pub const TIP_DISTANCE_M: f64 = 0.29905;
-}
-
 impl<T: RealField + Copy> ConfigBuilder<T> {
-    /// The paper's system and gains (`Gains::paper()`), uncertainty set 0.8×, for `scheme`.
-    pub fn paper(scheme: Scheme) -> Self {
-        use paper_system as ps;
-        let c = |v: f64| T::from_subset(&v);
-        let frac = c(ps::INITIAL_FRACTION);
-        let l = Vector3::new(
-            c(ps::LINK_LENGTHS_M[0]),
-            c(ps::LINK_LENGTHS_M[1]),
-            c(ps::LINK_LENGTHS_M[2]),
-        );
-        let masses = Vector3::new(
-            c(ps::LINK_MASSES_KG[0]),
-            c(ps::LINK_MASSES_KG[1]),
-            c(ps::LINK_MASSES_KG[2]),
-        );
-        let theta_k_true = Vector6::new(l.x, l.y, l.z, l.x, l.y, l.z);
-        let theta_k = theta_k_true * frac;
-        let theta_d_arm = arm_dynamics_parameters(&l, &masses) * frac;
-        let theta_jod = object_parameters(
-            &theta_k_true,
-            c(ps::OBJECT_MASS_KG),
-            c(ps::OBJECT_INERTIA_KGM2),
-        ) * frac;
-        let vartheta = lumped_lengths(&theta_k);
-        let initial = InitialEstimates {
-            theta_k,
-            theta_d: [theta_d_arm, theta_d_arm],
-            theta_jod,
-            theta_ft: vartheta,
-            theta_fi: vartheta,
-            com_f_hat: [Vector2::zeros(); 3],
-            inertial: InertialEstimate {
-                mass_kg: c(ps::OBJECT_MASS_KG) * frac,
-                tip_to_com_obj: Vector2::new(
-                    c(ps::TIP_TO_CENTROID_M[0]),
-                    c(ps::TIP_TO_CENTROID_M[1]),
-                ),
-                inertia_kgm2: c(ps::OBJECT_INERTIA_KGM2) * frac,
-            },
-        };
-        let mut theta_ft_b = Bounds::around(&vartheta, c(0.5), c(2.0));
-        let mut theta_fi_b = theta_ft_b;
-        for b in [&mut theta_ft_b, &mut theta_fi_b] {
-            if let (Some(lo), Some(hi)) = (b.lo.get_mut(0), b.hi.get_mut(0)) {
-                *lo = T::one();
-                *hi = T::one();
-            }
-        }
-        let bounds = ParamBounds {
-            theta_k: Bounds::around(&theta_k, c(0.5), c(2.0)),
-            theta_d: [Bounds::around(&theta_d_arm, c(0.25), c(4.0)); 2],
-            theta_jod: Bounds::around(&theta_jod, c(0.25), c(4.0)),
-            theta_ft: theta_ft_b,
-            theta_fi: theta_fi_b,
-            mass_kg: (
-                initial.inertial.mass_kg * c(0.25),
-                initial.inertial.mass_kg * c(4.0),
-            ),
-            max_tip_to_com_m: c(1.0),
-        };
-        let two_pi = c(2.0 * core::f64::consts::PI);
-        let limits = Limits {
-            dt_max_s: c(0.01),
-            joint_lo: Vector6::repeat(-two_pi),
-            joint_hi: Vector6::repeat(two_pi),
-            tau_max: Vector6::repeat(c(100.0)),
-            max_joint_rate_rad_s: c(20.0),
-            max_vision_speed_m_s: c(5.0),
-            max_vision_rate_rad_s: c(20.0),
-            max_wrist_force_n: c(500.0),
-            max_wrist_torque_nm: c(100.0),
-            min_grasp_distance_m: c(0.01),
-            grasp_distance_m: Some((c(ps::GRASP_DISTANCE_M), c(0.02))),
-            tip_distance_m: Some((c(ps::TIP_DISTANCE_M), c(0.02))),
-            contact_threshold_n: c(1.0),
-            approach_speed_m_s: c(0.005),
-            contact_integral_leak_per_s: c(10.0),
-            max_force_integral_ns: c(20.0),
-        };
-        let contact_mass = match scheme {
-            Scheme::Ahpf => ContactMass::Identified,
-            Scheme::Chpf => ContactMass::Fixed,
-        };
-        Self {
-            config: Config {
-                scheme,
-                gains: Gains::paper(),
-                arm: DualArm::paper(),
-                gravity: c(crate::GRAVITY_M_PER_S2),
-                initial,
-                bounds,
-                limits,
-                rt: RtMode::Identity,
-                feedforward: ForceFeedforward::Measured,
-                contact_mass,
-                sliding: Sliding::Paper,
-                rls: RlsConfig::standard(),
-                vision_filter_tau_s: Some(c(0.02)),
-                internal: InternalControl::Squeeze,
-                position_error: PositionError::Full,
-                detection: ContactDetection::ForceThreshold,
-                object_frame: ObjectFrame::Eq19,
-            },
-        }
-    }
-
     /// The paper's system with the options and gains of `preset`, for `scheme`.
     ///
     /// For [`Preset::FullWrench`] CHPF is the fair non-adaptive comparison: the same law
