@@ -7,7 +7,8 @@
 mod common;
 
 use ahpf_core::config::{
-    Bounds, ConfigBuilder, ContactDetection, ContactHysteresis, Limits, Preset, Sliding,
+    Bounds, ConfigBuilder, ContactDetection, ContactHysteresis, ContactMass, Limits, ObjectFrame,
+    Preset, Sliding,
 };
 use ahpf_core::grasp::{GraspGeometry, grasp_matrix, null_space_projector};
 use ahpf_core::law::adaptation::project;
@@ -271,17 +272,24 @@ fn projection_reports_a_bound_but_not_a_frozen_entry() {
 }
 
 #[test]
-fn full_wrench_preset_validates_and_its_chpf_identifies_the_payload() {
+fn full_wrench_preset_validates_and_its_chpf_identifies_nothing_unless_asked() {
     let a = ConfigBuilder::<f64>::preset(Preset::FullWrench, Scheme::Ahpf)
         .build()
         .expect("config");
     let c = ConfigBuilder::<f64>::preset(Preset::FullWrench, Scheme::Chpf)
         .build()
         .expect("config");
+    assert!(a.runs_rls(), "the default AHPF identifies the payload");
     assert!(
-        a.runs_rls() && c.runs_rls(),
-        "the fair CHPF runs the same RLS"
+        !c.runs_rls() && c.contact_mass() == ContactMass::Fixed,
+        "its CHPF is non-adaptive: guessed mass, no identification"
     );
+    let c_rls = ConfigBuilder::<f64>::preset(Preset::FullWrench, Scheme::Chpf)
+        .identified_payload()
+        .build()
+        .expect("config");
+    assert!(c_rls.runs_rls() && c_rls.contact_mass() == ContactMass::Identified);
+    assert_eq!(c_rls.object_frame(), ObjectFrame::Identified);
     let paper = ConfigBuilder::<f64>::paper(Scheme::Chpf)
         .build()
         .expect("config");
