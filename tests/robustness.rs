@@ -5,6 +5,7 @@
 
 use ahpf::core::Scheme;
 use ahpf::core::config::{ConfigBuilder, Preset};
+use ahpf::sim::bars::Bars;
 use ahpf::sim::plants::off_design;
 use ahpf::sim::runner::{ControllerKind, RunOptions, RunResult, Simulation};
 use ahpf::sim::scenario::ScenarioId;
@@ -22,10 +23,6 @@ fn run(id: ScenarioId, params: ahpf::sim::plant::SystemParams) -> RunResult {
         .expect("run")
 }
 
-fn m(v: Option<f64>, what: &str) -> f64 {
-    v.unwrap_or_else(|| panic!("metric {what} missing"))
-}
-
 #[test]
 fn full_wrench_keeps_its_bars_on_plants_it_was_not_tuned_on() {
     let cases = off_design();
@@ -38,29 +35,13 @@ fn full_wrench_keeps_its_bars_on_plants_it_was_not_tuned_on() {
         .par_iter()
         .map(|(c, id)| (c.name.clone(), *id, run(*id, c.params.clone())))
         .collect();
+    let bars = Bars::robustness();
     let mut failures = Vec::new();
     for (name, id, r) in results {
-        let a = &r.metrics;
-        let mut bad = Vec::new();
-        if r.fault.is_some() {
-            bad.push(format!("fault {:?}", r.fault));
-        }
-        if m(a.internal_force_rms_n, "squeeze") > 0.2 {
-            bad.push(format!("squeeze {:?}", a.internal_force_rms_n));
-        }
-        if m(a.internal_other_rms, "other") > 0.2 {
-            bad.push(format!("other {:?}", a.internal_other_rms));
-        }
-        if id.has_contact() {
-            if m(a.tip_tan_rms_mm, "tan") > 0.3 {
-                bad.push(format!("tangential {:?}", a.tip_tan_rms_mm));
-            }
-            if m(a.contact_force_rms_n, "contact") > 0.2 {
-                bad.push(format!("contact {:?}", a.contact_force_rms_n));
-            }
-        }
+        let bad = bars.judge_run(&r);
         if !bad.is_empty() {
-            failures.push(format!("{name} {id:?}: {}", bad.join(", ")));
+            let text: Vec<&str> = bad.iter().map(|f| f.text.as_str()).collect();
+            failures.push(format!("{name} {id:?}: {}", text.join(", ")));
         }
     }
     assert!(failures.is_empty(), "{failures:#?}");

@@ -4,6 +4,7 @@
 use std::collections::HashMap;
 use std::sync::OnceLock;
 
+use ahpf::sim::bars::Bars;
 use ahpf::sim::runner::{ControllerKind, GainSet, RunOptions, RunResult, Simulation};
 use ahpf::sim::scenario::ScenarioId;
 
@@ -65,42 +66,31 @@ const ACCURATE_SUBSTEPS: usize = 4;
 /// `full-wrench` CHPF is the fair one, with the same identified mass and force loops.
 const PAPER_FAMILY: [GainSet; 3] = [GainSet::Paper, GainSet::Tuned, GainSet::Consistent];
 
+/// Issue 3's bars ([`Bars::issue3`], the one definition the Monte-Carlo sweep judges with
+/// too): every preset's AHPF in every scenario.
 #[test]
-fn s1_ahpf_tracks_the_tip_within_0_2_mm_and_the_squeeze_within_0_5_n_and_chpf_is_5x_worse() {
+fn every_preset_meets_issue_3s_bars_in_every_scenario() {
+    let bars = Bars::issue3();
+    for g in GAINS {
+        for id in ScenarioId::ALL {
+            let r = get(id, ControllerKind::Ahpf, g);
+            let f = bars.judge_run(r);
+            assert!(f.is_empty(), "{id:?} {g:?}: {f:#?}");
+        }
+    }
+}
+
+#[test]
+fn s1_chpf_tracks_the_tip_5x_worse_than_ahpf() {
     for g in GAINS {
         let a = &get(ScenarioId::S1, ControllerKind::Ahpf, g).metrics;
         let c = &get(ScenarioId::S1, ControllerKind::Chpf, g).metrics;
         let tip = m(a.tip_rms_mm, "tip");
-        assert!(tip <= 0.2, "{g:?}: AHPF S1 tip RMS {tip} mm");
-        assert!(m(a.internal_force_rms_n, "internal") <= 0.5, "{g:?}: {a:?}");
         assert!(
             m(c.tip_rms_mm, "tip") >= 5.0 * tip,
             "{g:?}: CHPF {:?} vs AHPF {tip}",
             c.tip_rms_mm
         );
-    }
-}
-
-#[test]
-fn contact_scenarios_meet_the_tangential_contact_and_internal_force_bars_and_never_lose_contact() {
-    for g in GAINS {
-        for id in [ScenarioId::S2, ScenarioId::S3] {
-            let a = &get(id, ControllerKind::Ahpf, g).metrics;
-            assert!(m(a.tip_tan_rms_mm, "tan") <= 0.5, "{id:?} {g:?}: {a:?}");
-            assert!(
-                m(a.contact_force_rms_n, "contact") <= 0.5,
-                "{id:?} {g:?}: {a:?}"
-            );
-            assert!(
-                m(a.internal_force_rms_n, "internal") <= 0.5,
-                "{id:?} {g:?}: {a:?}"
-            );
-            assert_eq!(
-                m(a.time_out_of_contact_s, "out of contact"),
-                0.0,
-                "{id:?} {g:?}"
-            );
-        }
     }
 }
 
@@ -120,17 +110,8 @@ fn chpf_is_at_least_3x_worse_in_contact_or_internal_force_in_contact_scenarios()
 #[test]
 fn s1_rls_finds_the_true_com_and_mass_and_eq19_sits_on_the_contact_centroid() {
     for g in GAINS {
+        // The RLS COM within 2 mm and mass within 2 % are issue 3's bars (judged above).
         let r = get(ScenarioId::S1, ControllerKind::Ahpf, g);
-        assert!(
-            m(r.metrics.com_rls_error_mm, "com rls") <= 2.0,
-            "{g:?}: {:?}",
-            r.metrics
-        );
-        assert!(
-            m(r.metrics.mass_rls_error_pct, "mass") <= 2.0,
-            "{g:?}: {:?}",
-            r.metrics
-        );
         assert!(r.extra.com_to_centroid_mm <= 1.0, "{g:?}: {:?}", r.extra);
         // eq. 19 cannot find the mass centre: it stays on the centroid, 35 mm from the COM.
         assert!(
@@ -186,27 +167,17 @@ fn consistent_gains_keep_the_uncontrolled_internal_wrench_below_2_5() {
 /// component within 0.1 (squeeze error in N; the other two as `internal_other_rms`, N and N·m
 /// at a unit length of 1 m), S1 tip within 0.05 mm, S2/S3 tangential tip within 0.2 mm and
 /// contact force within 0.1 N without losing contact, and no estimate at a projection bound
-/// after 1 s.
+/// after 1 s ([`Bars::full_wrench`]).
 #[test]
 fn full_wrench_controls_every_internal_direction_and_meets_the_sound_law_bars() {
     for id in ScenarioId::ALL {
         let r = get(id, ControllerKind::Ahpf, GainSet::FullWrench);
-        let a = &r.metrics;
-        assert!(m(a.internal_force_rms_n, "squeeze") <= 0.1, "{id:?}: {a:?}");
-        assert!(m(a.internal_other_rms, "other") <= 0.1, "{id:?}: {a:?}");
-        assert_eq!(
-            m(a.estimates_at_bound_s, "at bound"),
-            0.0,
-            "{id:?}: {:?}",
+        let f = Bars::full_wrench().judge_run(r);
+        assert!(
+            f.is_empty(),
+            "{id:?}: {f:#?}; at bound {:?}",
             r.at_bound_after_1s
         );
-        if id.has_contact() {
-            assert!(m(a.tip_tan_rms_mm, "tan") <= 0.2, "{id:?}: {a:?}");
-            assert!(m(a.contact_force_rms_n, "contact") <= 0.1, "{id:?}: {a:?}");
-            assert_eq!(m(a.time_out_of_contact_s, "out of contact"), 0.0, "{id:?}");
-        } else {
-            assert!(m(a.tip_rms_mm, "tip") <= 0.05, "{id:?}: {a:?}");
-        }
     }
 }
 

@@ -1,5 +1,6 @@
 //! `ahpf-sim`: the two-arm closed chain of the paper in rapier2d-f64, its sensors, the
 //! paper's three scenarios closed-loop with AHPF or CHPF, metrics and MCAP traces.
+pub mod bars;
 pub mod limits;
 pub mod mcap;
 pub mod metrics;
