@@ -404,7 +404,13 @@ impl Simulation {
     }
 
     /// Runs to the scenario's end (or the controller's fault), streaming samples to `sink`.
-    pub fn run(mut self, mut sink: Option<&mut dyn SampleSink>) -> Result<RunResult, RunError> {
+    pub fn run(mut self, sink: Option<&mut dyn SampleSink>) -> Result<RunResult, RunError> {
+        self.run_on(sink)
+    }
+
+    /// [`Self::run`] keeping the simulation, so the final controller state (e.g. the RLS's
+    /// reported uncertainty, [`Self::controller_state`]) can be read after the run.
+    pub fn run_on(&mut self, mut sink: Option<&mut dyn SampleSink>) -> Result<RunResult, RunError> {
         let start = Instant::now();
         let n = self.total_steps();
         let mut trace = Trace::default();

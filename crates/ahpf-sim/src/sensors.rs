@@ -8,9 +8,8 @@
 //!   grasp point) plus a constant bias and white Gaussian noise. No latency.
 //!
 //! Noise is seeded and deterministic: the same [`SensorConfig`] and sequence of states give
-//! bit-identical readings. The generator is xoshiro256++ seeded through SplitMix64 (the
-//! reference seeding of its authors), with Box–Muller normals; it is implemented here (a
-//! few lines) so the noise streams cannot change under a dependency upgrade.
+//! bit-identical readings. The generator is the crate's own xoshiro256++ (`src/rng.rs`) seeded through
+//! SplitMix64, with Box–Muller normals.
 //!
 //! [`Sensors::read`] is meant to be called exactly once per control period: latency is counted
 //! in calls.
@@ -18,6 +17,7 @@
 use std::collections::VecDeque;
 
 use crate::plant::{PlantState, SimError};
+use crate::rng::Rng;
 
 /// Sensor noise, bias, latency and dropouts. [`Default`] is exact: zero noise and bias, no
 /// latency, no dropouts.
@@ -69,6 +69,21 @@ impl Default for SensorConfig {
 }
 
 impl SensorConfig {
+    /// The README's (issue 6's) sensor noise: vision 0.1 mm / 1 mrad on poses and 0.5 mm/s
+    /// (0.5 mrad/s) on twists, wrist F/T 0.5 N / 0.05 N·m, all white; encoders exact; no bias,
+    /// latency or dropout.
+    pub fn readme_noise(seed: u64) -> Self {
+        SensorConfig {
+            vision_pos_noise_m: 1e-4,
+            vision_angle_noise_rad: 1e-3,
+            vision_vel_noise: 5e-4,
+            ft_force_noise_n: 0.5,
+            ft_torque_noise_nm: 0.05,
+            seed,
+            ..SensorConfig::default()
+        }
+    }
+
     fn validate(&self) -> Result<(), SimError> {
         let stds = [
             ("vision_pos_noise_m", self.vision_pos_noise_m),
@@ -142,70 +157,6 @@ impl Frame {
             xd_e: s.xd_e,
             x_t: s.x_t,
             xd_t: s.xd_t,
-        }
-    }
-}
-
-/// xoshiro256++ (Blackman & Vigna), seeded with SplitMix64.
-#[derive(Clone, Debug)]
-struct Rng {
-    s: [u64; 4],
-    spare: Option<f64>,
-}
-
-impl Rng {
-    fn new(seed: u64) -> Rng {
-        let mut z = seed;
-        let mut next = || {
-            z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut x = z;
-            x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            x ^ (x >> 31)
-        };
-        Rng {
-            s: [next(), next(), next(), next()],
-            spare: None,
-        }
-    }
-
-    fn next_u64(&mut self) -> u64 {
-        let s = &mut self.s;
-        let result = s[0].wrapping_add(s[3]).rotate_left(23).wrapping_add(s[0]);
-        let t = s[1] << 17;
-        s[2] ^= s[0];
-        s[3] ^= s[1];
-        s[1] ^= s[2];
-        s[0] ^= s[3];
-        s[2] ^= t;
-        s[3] = s[3].rotate_left(45);
-        result
-    }
-
-    /// Uniform in (0, 1]: never 0, so the logarithm below is finite.
-    fn uniform_open0(&mut self) -> f64 {
-        ((self.next_u64() >> 11) as f64 + 1.0) * (1.0 / (1u64 << 53) as f64)
-    }
-
-    /// Standard normal (Box–Muller; the second value of each pair is kept for the next call).
-    fn normal(&mut self) -> f64 {
-        if let Some(z) = self.spare.take() {
-            return z;
-        }
-        let u1 = self.uniform_open0();
-        let u2 = self.uniform_open0();
-        let r = (-2.0 * u1.ln()).sqrt();
-        let a = core::f64::consts::TAU * u2;
-        self.spare = Some(r * a.sin());
-        r * a.cos()
-    }
-
-    /// `x + σ·N(0, 1)`; exactly `x` when `σ = 0` (no draw is made then).
-    fn noisy(&mut self, x: f64, sigma: f64) -> f64 {
-        if sigma == 0.0 {
-            x
-        } else {
-            x + sigma * self.normal()
         }
     }
 }

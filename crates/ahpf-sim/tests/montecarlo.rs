@@ -1,0 +1,126 @@
+//! The Monte-Carlo sweep (issue 12): every draw replays bit for bit from its seed alone, on
+//! any thread count and any split of the sweep, and bad options are typed errors. Short runs
+//! (6 s: metric window [5, 6] s) keep this test fast.
+
+use ahpf_sim::bars::Bars;
+use ahpf_sim::montecarlo::{
+    Draw, McError, Range, Ranges, SweepOptions, draw_seed, run_seeds, sweep, sweep_range,
+};
+use ahpf_sim::presets::ControllerKind;
+use ahpf_sim::scenario::ScenarioId;
+
+fn short() -> SweepOptions {
+    SweepOptions {
+        scenarios: vec![ScenarioId::S1, ScenarioId::S2],
+        duration_s: 6.0,
+        ..SweepOptions::default()
+    }
+}
+
+fn pool(n: usize) -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .expect("pool")
+}
+
+#[test]
+fn every_draw_replays_bit_for_bit_from_its_seed_on_any_thread_count_and_split() {
+    let (r, o) = (Ranges::default(), short());
+    let all = pool(2).install(|| sweep(&r, 11, 3, &o)).expect("sweep");
+    assert_eq!(all.len(), 3);
+    for (i, d) in all.iter().enumerate() {
+        assert_eq!(d.index, Some(i as u64));
+        assert_eq!(d.draw.seed, draw_seed(11, i as u64));
+        assert_eq!(d.runs.len(), 4, "S1, S2 × AHPF, CHPF");
+        for run in &d.runs {
+            let m = run.metrics.as_ref().expect("metrics");
+            assert!(m.internal_force_rms_n.is_some_and(f64::is_finite), "{m:?}");
+            assert_eq!(run.passed(), run.failures.is_empty());
+            // Every AHPF run and the full-wrench CHPF identify: coverage is reported.
+            assert!(run.coverage.is_some(), "{run:?}");
+        }
+    }
+    // The last draw alone, from its seed, on one thread.
+    let seed = all[2].draw.seed;
+    let again = pool(1)
+        .install(|| run_seeds(&r, &[(None, seed)], &o, &|| true))
+        .expect("replay");
+    assert_eq!(again[0].draw, all[2].draw);
+    let strip = |runs: &[ahpf_sim::montecarlo::RunRecord]| {
+        runs.iter()
+            .map(|x| {
+                let mut x = x.clone();
+                x.wall_s = 0.0;
+                x
+            })
+            .collect::<Vec<_>>()
+    };
+    // Bit-identical metrics, failures and coverage (only the wall time differs).
+    assert_eq!(strip(&again[0].runs), strip(&all[2].runs));
+    // The same draws as a second chunk of the sweep.
+    let chunk = pool(2)
+        .install(|| sweep_range(&r, 11, 1, 2, &o, &|| true))
+        .expect("chunk");
+    assert_eq!(chunk[0].index, Some(1));
+    assert_eq!(strip(&chunk[1].runs), strip(&all[2].runs));
+}
+
+#[test]
+fn a_draw_that_misses_a_bar_says_which_and_by_how_much() {
+    // A bar no run can meet (S1 tip RMS below 1 nm): every S1 run fails it, naming it.
+    let mut o = short();
+    o.scenarios = vec![ScenarioId::S1];
+    o.controllers = vec![ControllerKind::Ahpf];
+    o.bars = Bars {
+        name: "impossible".into(),
+        bars: vec![ahpf_sim::bars::Bar {
+            metric: "tip_rms_mm".into(),
+            max: 1e-6,
+            applies: ahpf_sim::bars::Applies::All,
+        }],
+    };
+    let d = sweep(&Ranges::default(), 3, 1, &o).expect("sweep");
+    let f = &d[0].runs[0].failures;
+    assert_eq!(f.len(), 1, "{f:?}");
+    assert_eq!(f[0].metric, "tip_rms_mm");
+    assert!(f[0].value.is_some_and(|v| v > 1e-6), "{f:?}");
+}
+
+#[test]
+fn bad_options_and_ranges_are_typed_errors_and_nothing_runs() {
+    let r = Ranges::default();
+    let o = SweepOptions {
+        duration_s: 4.0,
+        ..SweepOptions::default()
+    };
+    assert!(matches!(sweep(&r, 1, 1, &o), Err(McError::Options(s)) if s.contains("duration_s")));
+    let o = SweepOptions {
+        controllers: vec![],
+        ..SweepOptions::default()
+    };
+    assert!(matches!(sweep(&r, 1, 1, &o), Err(McError::Options(_))));
+    let bad = Ranges {
+        object_mass_kg: Range { min: 2.0, max: 1.0 },
+        ..Ranges::default()
+    };
+    match sweep(&bad, 1, 1, &SweepOptions::default()) {
+        Err(McError::Range(e)) => assert_eq!(e.field, "object_mass_kg"),
+        other => panic!("{other:?}"),
+    }
+    let mut o = SweepOptions::default();
+    o.bars.bars[0].metric = "nope".into();
+    assert!(matches!(sweep(&r, 1, 1, &o), Err(McError::Bars(_))));
+    // A progress callback that says stop cancels the sweep.
+    let o = SweepOptions {
+        duration_s: 5.5,
+        scenarios: vec![ScenarioId::S1],
+        ..SweepOptions::default()
+    };
+    assert_eq!(
+        pool(1).install(|| sweep_range(&r, 1, 0, 3, &o, &|| false)),
+        Err(McError::Cancelled)
+    );
+    // Draws themselves need no run.
+    assert_eq!(Draw::of_sweep(&r, 1, 0).seed, draw_seed(1, 0));
+}
