@@ -13,6 +13,8 @@ package drives them from Python with numpy arrays:
   equal the sequential ones.
 * :func:`read_mcap` — an MCAP trace written by ``ahpf-sim`` back into a :class:`Trace`.
 * :mod:`ahpf.figures` — the paper's Figs. 4, 6, 7 and 9, AHPF against CHPF.
+* :mod:`ahpf.montecarlo` — the Monte-Carlo sweep over drawn plants and sensor conditions
+  (locally or on a Dask cluster), judged against the bars; ``ahpf sweep`` on the command line.
 * ``ahpf reproduce`` — the command line: all six runs, MCAPs, figures, metrics.
 
 Units everywhere: m, rad, s, N, N·m, kg. Poses are ``(x, y, θ)`` in the world frame

@@ -65,6 +65,8 @@ __all__ = [
     "GAIN_KEYS",
     "GAIN_PRESETS",
     "InternalError",
+    "MC_BAR_NAMES",
+    "MC_RANGES",
     "PACKED_INPUTS",
     "PAPER_SYSTEM",
     "SPEC_KEYS",
@@ -78,6 +80,10 @@ __all__ = [
     "__version__",
     "_test_panic",
     "markdown_table",
+    "mc_bars",
+    "mc_draw",
+    "mc_replay",
+    "mc_sweep",
     "metrics_keys",
     "read_mcap",
     "sweep",
@@ -413,6 +419,36 @@ def sweep(
 ) -> List[Any]:
     """Runs ``Simulation(**spec).run(mcap=spec.get("mcap"))`` for every spec in parallel
     Rust threads with the GIL released; one ``Trace`` per spec, in order."""
+
+MC_RANGES: Dict[str, Any]
+MC_BAR_NAMES: List[str]
+
+def mc_sweep(
+    seed: int,
+    first: int,
+    count: int,
+    options: Optional[Mapping[str, Any]] = None,
+    *,
+    threads: Optional[int] = None,
+    progress: Optional[Callable[[int, int], Any]] = None,
+) -> List[Dict[str, Any]]:
+    """Draws ``first .. first + count`` of the Monte-Carlo sweep with master seed ``seed``,
+    every scenario × controller of ``options``, on Rust threads with the GIL released."""
+
+def mc_replay(
+    seeds: Iterable[int],
+    options: Optional[Mapping[str, Any]] = None,
+    *,
+    threads: Optional[int] = None,
+    progress: Optional[Callable[[int, int], Any]] = None,
+) -> List[Dict[str, Any]]:
+    """The draws of the given draw seeds alone (``"index": None``)."""
+
+def mc_draw(seed: int, index: Optional[int] = None, options: Optional[Mapping[str, Any]] = None) -> Dict[str, Any]:
+    """The draw of draw seed ``seed`` (or of draw ``index`` of the sweep with master seed ``seed``)."""
+
+def mc_bars(name: str) -> Dict[str, Any]:
+    """The bar set ``name`` (one of ``MC_BAR_NAMES``)."""
 
 def read_mcap(path: _PathLike) -> Trace:
     """Reads an ``ahpf-sim`` MCAP trace (tolerates truncation: ``complete`` False)."""

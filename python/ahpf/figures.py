@@ -284,3 +284,63 @@ def runs_by_key(traces: Iterable[Trace]) -> Dict[Tuple[str, str], Trace]:
         if t.scenario and t.controller:
             out[(t.scenario, t.controller)] = t
     return out
+
+
+# ---------------------------------------------------------------- Monte-Carlo sweep
+
+#: The sweep figure's panels: (metric key, label); bars without a spread (out of contact,
+#: chain) are in the table only.
+SWEEP_PANELS = (
+    ("tip_rms_mm", "tip RMS (mm)"),
+    ("tip_tan_rms_mm", "tangential tip RMS (mm)"),
+    ("internal_force_rms_n", "squeeze error RMS (N)"),
+    ("internal_other_rms", "other internal RMS"),
+    ("contact_force_rms_n", "contact force error RMS (N)"),
+    ("com_rls_error_mm", "COM RLS error (mm)"),
+    ("mass_rls_error_pct", "mass RLS error (%)"),
+)
+
+
+def sweep_figure_obj(result) -> Figure:
+    """Per scenario (rows) and barred metric (columns): the empirical CDF over the draws,
+    AHPF against CHPF, with the bar as a vertical line and each controller's pass rate of
+    that bar in the legend (``result``: an :class:`ahpf.montecarlo.SweepResult`)."""
+    limits = result.limits()
+    scenarios = list(result.options["scenarios"])
+    panels = {s: [(k, lab) for k, lab in SWEEP_PANELS if (k, s) in limits] for s in scenarios}
+    ncol = max([len(v) for v in panels.values()] + [1])
+    fig = Figure(figsize=(3.2 * ncol, 2.6 * len(scenarios)), constrained_layout=True)
+    axes = np.atleast_2d(fig.subplots(len(scenarios), ncol, squeeze=False))
+    rows = result.rows()
+    for i, s in enumerate(scenarios):
+        for j in range(ncol):
+            ax = axes[i, j]
+            if j >= len(panels[s]):
+                ax.set_visible(False)
+                continue
+            key, label = panels[s][j]
+            bar = limits[(key, s)]
+            for c in result.options["controllers"]:
+                v = np.sort([r[key] for r in rows
+                             if r["scenario"] == s and r["controller"] == c and r[key] is not None])
+                if v.size == 0:
+                    continue
+                ok = 100.0 * np.mean(v <= bar)
+                st = dict(STYLE.get(c, {}))
+                st["label"] = f"{st.get('label', c.upper())} ({ok:.0f} % ≤ bar)"
+                ax.step(np.maximum(v, 1e-6), np.arange(1, v.size + 1) / v.size, where="post", **st)
+            ax.axvline(max(bar, 1e-6), color="k", linestyle=":", linewidth=1.0, label=f"bar {bar:g}")
+            ax.set_xscale("log")
+            ax.set_ylim(0, 1.02)
+            _panel(ax, f"{s}", label, "fraction of draws")
+            ax.legend(fontsize=6, loc="lower right", framealpha=0.7)
+    o = result.options
+    fig.suptitle(f"Monte-Carlo sweep: {len(result.draws)} draws, law {o['gains']}, "
+                 f"bars {o['bars'] if isinstance(o['bars'], str) else 'custom'}", fontsize=11)
+    return fig
+
+
+def sweep_figure(result, path: Union[str, "os.PathLike[str]"], dpi: int = 120) -> str:
+    """Saves :func:`sweep_figure_obj` as a PNG; returns the path."""
+    sweep_figure_obj(result).savefig(path, dpi=dpi)
+    return os.fspath(path)

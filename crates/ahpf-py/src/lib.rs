@@ -16,6 +16,7 @@ mod convert;
 mod data;
 mod errors;
 mod introspect;
+mod montecarlo;
 mod packed;
 mod run;
 mod scenario;
@@ -71,5 +72,6 @@ fn _ahpf(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SimulationError", py.get_type::<errors::SimulationError>())?;
     m.add("InternalError", py.get_type::<errors::InternalError>())?;
     data::add(m)?;
+    montecarlo::add(m)?;
     Ok(())
 }
