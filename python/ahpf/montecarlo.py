@@ -317,6 +317,17 @@ class SweepResult:
         """Every failed run: seed, index, scenario, controller, causes, the draw."""
         return [r for r in self.rows() if not r["passed"]]
 
+    def causes(self) -> Dict[Tuple[str, str, str], int]:
+        """(scenario, controller, missed bar's metric, or ``fault``/``error``) → number of
+        runs that missed it."""
+        out: Dict[Tuple[str, str, str], int] = {}
+        for d in self.draws:
+            for r in d["runs"]:
+                for f in r["failures"]:
+                    key = (r["scenario"], r["controller"].lower(), f["metric"])
+                    out[key] = out.get(key, 0) + 1
+        return out
+
     def replay_command(self, draw_seed: int) -> str:
         o = self.options
         cmd = f"ahpf sweep --replay {draw_seed} --gains {o['gains']}"
@@ -376,6 +387,13 @@ class SweepResult:
                              + " | ".join(_fmt(x) for x in v) + " |")
             lines.append("")
         fails = self.failures()
+        causes = self.causes()
+        if causes:
+            lines += ["## Which bars were missed (runs)", "",
+                      "| run | bar | runs missing it |", "|---|---|---:|"]
+            for (s, c, k), v in sorted(causes.items()):
+                lines.append(f"| {s} {c.upper()} | {k} | {v} |")
+            lines.append("")
         lines += ["## Failures", ""]
         if not fails:
             lines.append("None.")

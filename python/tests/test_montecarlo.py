@@ -51,6 +51,9 @@ def test_a_failing_seed_replays_its_metrics_bit_for_bit_from_the_api_and_the_com
     fails = res.failures()
     assert len(fails) == 3 * 2 * 2, "every run misses the impossible bar"
     assert all("tip_rms_mm" in f["failures"] for f in fails)
+    tip = {k: v for k, v in res.causes().items() if k[2] == "tip_rms_mm"}
+    assert tip == {(s, c, "tip_rms_mm"): 3 for s in ("S1", "S2") for c in ("ahpf", "chpf")}
+    assert "| S2 CHPF | tip_rms_mm | 3 |" in res.markdown()
     seed = fails[-1]["seed"]
     again = montecarlo.replay(seed, bars=IMPOSSIBLE, threads=1, **SHORT)
     original = [d for d in res.draws if d["draw"]["seed"] == seed]
