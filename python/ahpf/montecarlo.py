@@ -181,6 +181,14 @@ def replay(draw_seed: int, **kwargs: Any) -> "SweepResult":
                        where="local replay")
 
 
+def load(path: "os.PathLike[str] | str") -> "SweepResult":
+    """A sweep back from the ``draws.json`` that :meth:`SweepResult.write` wrote."""
+    with open(path, encoding="utf-8") as f:
+        doc = json.load(f)
+    return SweepResult(doc["draws"], options=doc["options"], seed=doc["seed"],
+                       wall_s=doc["wall_s"], where=doc.get("where", ""))
+
+
 def strip_wall(draws: Iterable[Mapping[str, Any]]) -> List[Dict[str, Any]]:
     """The draws without their wall times (what must match between two runs of a sweep)."""
     out = []
@@ -438,7 +446,7 @@ class SweepResult:
                 w.writerows(rows)
         with open(p["json"], "w", encoding="utf-8") as f:
             json.dump({"seed": self.seed, "options": self.options, "wall_s": self.wall_s,
-                       "draws": self.draws}, f)
+                       "where": self.where, "draws": self.draws}, f)
         with open(p["failures"], "w", encoding="utf-8") as f:
             for r in self.failures():
                 f.write(f"{r['seed']}\t{r['scenario']} {r['controller']}\t{r['failures']}\t"

@@ -44,6 +44,8 @@ def test_the_sweep_command_writes_the_table_the_runs_with_their_seeds_and_the_fi
     assert (out / "sweep.png").stat().st_size > 10_000
     doc = json.loads((out / "draws.json").read_text(encoding="utf-8"))
     assert doc["seed"] == 3 and len(doc["draws"]) == 2
+    again = montecarlo.load(out / "draws.json")
+    assert again.markdown() == md
 
 
 def test_a_failing_seed_replays_its_metrics_bit_for_bit_from_the_api_and_the_command(capsys):
