@@ -7,6 +7,8 @@ from __future__ import annotations
 import csv
 import json
 import os
+import threading
+import time
 
 import pytest
 
@@ -113,3 +115,40 @@ def test_a_dask_cluster_gives_the_local_results():
     assert montecarlo.strip_wall(remote.draws) == montecarlo.strip_wall(local.draws)
     assert remote.markdown().split("wall time")[1].count("|") == \
         local.markdown().split("wall time")[1].count("|")
+
+
+def test_progress_counts_every_run_and_its_exception_stops_the_sweep():
+    calls = []
+    montecarlo.sweep(2, seed=2, scenarios=["S1"], duration_s=5.5, threads=2,
+                     progress=lambda done, total: calls.append((done, total)))
+    assert calls == [(1, 4), (2, 4), (3, 4), (4, 4)]
+
+    def boom(done, total):
+        raise KeyError("stop")
+
+    with pytest.raises(KeyError, match="stop"):
+        montecarlo.sweep(3, seed=2, scenarios=["S1"], duration_s=5.5, threads=1, progress=boom)
+
+
+def test_the_gil_is_released_while_the_draws_run():
+    ticks = []
+    stop = threading.Event()
+
+    def ticker():
+        while not stop.is_set():
+            ticks.append(time.perf_counter())
+            time.sleep(0.002)
+
+    t = threading.Thread(target=ticker)
+    t.start()
+    try:
+        start = time.perf_counter()
+        montecarlo.sweep(1, seed=2, scenarios=["S2"], controllers=["ahpf"], duration_s=5.5,
+                         threads=1)
+        end = time.perf_counter()
+    finally:
+        stop.set()
+        t.join()
+    during = [x for x in ticks if start < x < end]
+    # A held GIL would starve the ticker for the whole run.
+    assert len(during) >= 0.25 * (end - start) / 0.002 * 0.2
