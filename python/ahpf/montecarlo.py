@@ -76,11 +76,21 @@ def _options(
     return o
 
 
+def _lists(x: Any) -> Any:
+    """Tuples (how fixed-size Rust arrays arrive) as lists, recursively: the draws then equal
+    their own JSON round trip (:func:`load`)."""
+    if isinstance(x, dict):
+        return {k: _lists(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_lists(v) for v in x]
+    return x
+
+
 def _run_chunk(seed: int, first: int, count: int, options: Dict[str, Any]) -> List[Dict[str, Any]]:
     """One chunk of a sweep on one worker (module level: Dask pickles it by reference)."""
     from . import _ahpf as native
 
-    return native.mc_sweep(seed, first, count, options, threads=1)
+    return _lists(native.mc_sweep(seed, first, count, options, threads=1))
 
 
 def _distributed(
@@ -152,7 +162,7 @@ def sweep(
     options = _options(ranges, gains, controllers, scenarios, duration_s, substeps, bars)
     start = time.perf_counter()
     if scheduler is None:
-        draws = _ahpf.mc_sweep(seed, 0, n, options, threads=threads, progress=progress)
+        draws = _lists(_ahpf.mc_sweep(seed, 0, n, options, threads=threads, progress=progress))
     else:
         # Validate the options here first: a bad option is a ValueError, not a remote one.
         _ahpf.mc_sweep(seed, 0, 0, options)
@@ -176,7 +186,7 @@ def replay(draw_seed: int, **kwargs: Any) -> "SweepResult":
     defaults.update(kwargs)
     options = _options(**defaults)  # type: ignore[arg-type]
     start = time.perf_counter()
-    draws = _ahpf.mc_replay([draw_seed], options, threads=threads, progress=progress)
+    draws = _lists(_ahpf.mc_replay([draw_seed], options, threads=threads, progress=progress))
     return SweepResult(draws, options=options, seed=None, wall_s=time.perf_counter() - start,
                        where="local replay")
 

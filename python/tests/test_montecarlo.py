@@ -48,6 +48,9 @@ def test_the_sweep_command_writes_the_table_the_runs_with_their_seeds_and_the_fi
     assert doc["seed"] == 3 and len(doc["draws"]) == 2
     again = montecarlo.load(out / "draws.json")
     assert again.markdown() == md
+    # The file holds the sweep exactly: the API's run of it equals its JSON round trip.
+    api = montecarlo.sweep(2, seed=3, scenarios=["S1", "S2"], duration_s=6.0)
+    assert montecarlo.strip_wall(again.draws) == montecarlo.strip_wall(api.draws)
 
 
 def test_a_failing_seed_replays_its_metrics_bit_for_bit_from_the_api_and_the_command(capsys):
