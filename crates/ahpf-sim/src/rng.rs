@@ -89,3 +89,43 @@ impl Rng {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The seeding the sensors used before this module (SplitMix64 stepped in a closure):
+    /// `splitmix64(seed, k)` must give the same state, so noise streams are unchanged.
+    #[test]
+    fn seeding_equals_the_stepped_splitmix64_sequence() {
+        for seed in [0u64, 1, 42, u64::MAX, 0x9E37_79B9_7F4A_7C15] {
+            let mut z = seed;
+            let mut next = || {
+                z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+                let mut x = z;
+                x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+                x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+                x ^ (x >> 31)
+            };
+            let old = [next(), next(), next(), next()];
+            assert_eq!(Rng::new(seed).s, old, "seed {seed}");
+        }
+        // SplitMix64's published first output for seed 0.
+        assert_eq!(splitmix64(0, 0), 0xE220_A839_7B1D_CDAF);
+    }
+
+    #[test]
+    fn uniform_and_integer_stay_in_range() {
+        let mut g = Rng::new(3);
+        let mut seen = [false; 4];
+        for _ in 0..1000 {
+            let u = g.uniform(2.0, 5.0);
+            assert!((2.0..5.0).contains(&u), "{u}");
+            seen[g.integer(0, 3) as usize] = true;
+        }
+        assert!(seen.iter().all(|&s| s));
+        assert_eq!(g.integer(7, 7), 7);
+        assert_eq!(g.uniform(1.5, 1.5), 1.5);
+        let _ = g.integer(0, u64::MAX);
+    }
+}
