@@ -156,6 +156,10 @@ fn run<T: RealField + Copy + Into<f64>>(
         moment_noise_nm: t(cfg64.moment_noise_nm),
         excitation_min: t(cfg64.excitation_min),
         scale_block_s: t(cfg64.scale_block_s),
+        decorrelate_moment: cfg64.decorrelate_moment,
+        torque_noise_nm: t(cfg64.torque_noise_nm),
+        free_space_clearance_m: cfg64.free_space_clearance_m.map(t),
+        tare: None,
     };
     assert_eq!(cfg.validate(), Ok(()));
     let p0 = prior_var(cfg64);

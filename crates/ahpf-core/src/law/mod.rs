@@ -222,7 +222,7 @@ impl<T: RealField + Copy> Controller<T> {
                 xd_t: m.xd_t,
                 p_e: [p1, p2],
                 f_e: m.f_e,
-                normal: surf.map(|s| s.normal),
+                normal: surf.and_then(|s| cfg.rls.contact_normal(Some(s.normal), s.penetration_m)),
             };
             state.rls.updated(&cfg.rls, &sample, gravity, dt)
         } else {

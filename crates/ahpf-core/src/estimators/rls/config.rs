@@ -4,6 +4,8 @@ use nalgebra::RealField;
 
 use crate::error::ConfigError;
 
+use super::tare::TarePlan;
+
 /// In which axes a wrist F/T bias is constant.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum BiasFrame {
@@ -54,6 +56,24 @@ pub struct RlsConfig<T> {
     /// Assumed white-noise standard deviation of the moment row, N·m (typical 0.25: two
     /// 0.05 N·m torques plus 0.5 N on the paper grasp's 0.34 m tip→grasp lever arms).
     pub moment_noise_nm: T,
+    /// Decorrelate the moment row from the force rows (generalised least squares, Aitken
+    /// 1935): the moment about the tip carries the lever-arm moment `Σ rᵢ × nᵢ` of the wrist
+    /// force noise, correlated with the force rows' noise `Σ nᵢ`; subtracting its regression
+    /// on them leaves the moment about the grasp midpoint in free space (variance
+    /// `torque_noise_nm² + σ_w² |r₁ − r₂|²/2`, `σ_w = force_noise_n/√2` per wrist, about a
+    /// quarter of the tip moment's on the paper grasp) and its tangential analogue in contact.
+    /// `false` (typical for [`Self::standard`]): the rows are treated as independent with
+    /// `moment_noise_nm`.
+    pub decorrelate_moment: bool,
+    /// With a surface present, the tip is taken as free (all three rows used) while the
+    /// surface is farther than this from the measured tip, m; `None` (typical for
+    /// [`Self::standard`]): contact rows whenever a surface is present, so the normal component
+    /// of `B − m g⃗` is never seen in S2/S3, even before the tip reaches the surface. It must
+    /// exceed the vision position noise by a wide margin (typical 0.002 for 0.1 mm).
+    pub free_space_clearance_m: Option<T>,
+    /// Assumed white-noise standard deviation of the two wrist torques together, N·m (typical
+    /// 0.07 = √2 · 0.05); only used with `decorrelate_moment`.
+    pub torque_noise_nm: T,
     /// A row whose prior predictive variance `hᵀPh` is below this many noise variances
     /// carries no new information and is skipped (no fit, no forgetting); dimensionless
     /// (typical 1e-9; must be below `1 − forgetting` for the fit to keep learning).
@@ -62,6 +82,10 @@ pub struct RlsConfig<T> {
     /// filter time constants; the part of the long-run variance a block of that length
     /// misses, 10 %, is divided out).
     pub scale_block_s: T,
+    /// The tare maneuver the application runs before the task so the biases become
+    /// identifiable ([`TarePlan`]; `None`: no tare, the default of [`Self::standard`]). The
+    /// estimator itself does not read it: it only travels with the settings it was chosen for.
+    pub tare: Option<TarePlan<T>>,
 }
 
 impl<T: RealField + Copy> RlsConfig<T> {
@@ -79,8 +103,12 @@ impl<T: RealField + Copy> RlsConfig<T> {
             bias_torque_prior_nm: c(1.0e-4),
             force_noise_n: c(0.7),
             moment_noise_nm: c(0.25),
+            decorrelate_moment: false,
+            free_space_clearance_m: None,
+            torque_noise_nm: c(0.07),
             excitation_min: c(1.0e-9),
             scale_block_s: c(0.5),
+            tare: None,
         }
     }
 
@@ -93,6 +121,36 @@ impl<T: RealField + Copy> RlsConfig<T> {
             bias_force_prior_n: T::from_subset(&2.0),
             bias_torque_prior_nm: T::from_subset(&0.2),
             ..Self::standard()
+        }
+    }
+
+    /// [`Self::untared`] for a controller that runs the tare maneuver before the task: the
+    /// biases are real unknowns (2 N, 0.2 N·m prior), [`TarePlan::standard`] makes them
+    /// identifiable, the moment row is decorrelated from the force rows
+    /// (`decorrelate_moment`), and the row filter is shortened to 20 ms (the tare's 4–5 Hz
+    /// excitation is then attenuated by 1.2 instead of 1.9, and its accelerations dwarf the
+    /// differentiated-velocity noise the filter is there to keep out).
+    pub fn tared_by_maneuver() -> Self {
+        Self {
+            filter_tau_s: T::from_subset(&0.02),
+            decorrelate_moment: true,
+            free_space_clearance_m: Some(T::from_subset(&0.002)),
+            tare: Some(TarePlan::standard()),
+            ..Self::untared()
+        }
+    }
+
+    /// The surface normal the RLS sample should carry ([`super::RlsSample::normal`]): `None`
+    /// (free space, three rows) without a surface or, with `free_space_clearance_m`, while the
+    /// measured tip is farther than that from it (`penetration_m` below minus the clearance).
+    pub fn contact_normal(
+        &self,
+        normal: Option<nalgebra::Vector2<T>>,
+        penetration_m: T,
+    ) -> Option<nalgebra::Vector2<T>> {
+        match self.free_space_clearance_m {
+            Some(c) if !(penetration_m > -c) => None,
+            _ => normal,
         }
     }
 
@@ -124,6 +182,9 @@ impl<T: RealField + Copy> RlsConfig<T> {
         if !pos(r.force_noise_n) {
             return Err(ConfigError::NotPositive("rls.force_noise_n"));
         }
+        if !pos(r.torque_noise_nm) {
+            return Err(ConfigError::NotPositive("rls.torque_noise_nm"));
+        }
         if !pos(r.moment_noise_nm) {
             return Err(ConfigError::NotPositive("rls.moment_noise_nm"));
         }
@@ -135,6 +196,14 @@ impl<T: RealField + Copy> RlsConfig<T> {
         }
         if !pos(r.scale_block_s) {
             return Err(ConfigError::NotPositive("rls.scale_block_s"));
+        }
+        if let Some(c) = r.free_space_clearance_m
+            && !pos(c)
+        {
+            return Err(ConfigError::NotPositive("rls.free_space_clearance_m"));
+        }
+        if let Some(t) = &r.tare {
+            t.validate()?;
         }
         Ok(())
     }

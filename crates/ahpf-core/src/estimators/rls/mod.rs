@@ -139,8 +139,10 @@ use nalgebra::{Matrix2, RealField, SMatrix, SVector, Vector2, Vector3, Vector4, 
 use crate::grasp::{cross2, perp, rot2, wrap_angle as wrap};
 
 mod config;
+pub mod tare;
 
 pub use config::{BiasFrame, RlsConfig};
+pub use tare::{TareOffset, TarePlan};
 
 /// Number of identified parameters: `(m, m c_x, m c_y, I_P)` then the two wrists' biases
 /// `(b_x, b_y, τ)`.
@@ -521,6 +523,7 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         let a = Vector2::new(acc.x, acc.y + gravity); // a_P − g⃗
         let z = T::zero();
         let one = T::one();
+        let two = T::from_subset(&2.0);
         let w2 = omega * omega;
         // Force rows: [a, (αS − ω²I) R, 0], with R = R(θ) = [[c, −s], [s, c]] expanded.
         let (sn, cs) = theta.sin_cos();
@@ -555,6 +558,17 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         let moment = (yp.z + yc.z) * half;
         let contact = s.normal.is_some();
         let (sf, sm) = (cfg.force_noise_n, cfg.moment_noise_nm);
+        // Decorrelated moment row (GLS): the moment about the tip carries the lever-arm moment
+        // of the wrist force noise, correlated with the force rows; removing its regression on
+        // them leaves the moment about the grasp midpoint (free space) or its tangential
+        // analogue (contact), with the residual variance below.
+        let tip_sum = Vector2::new(p.x_t.x + s.x_t.x, p.x_t.y + s.x_t.y);
+        let [p1p, p2p] = p.p_e;
+        let [p1c, p2c] = s.p_e;
+        let (r1, r2) = ((p1p + p1c - tip_sum) * half, (p2p + p2c - tip_sum) * half);
+        let rbar = (r1 + r2) * half;
+        let sw2 = sf * sf * half;
+        let st2 = cfg.torque_noise_nm * cfg.torque_noise_nm;
         let (rows, ys) = match s.normal {
             Some(n) => {
                 // Each sample's force on its own tangent: the normal force cancels exactly.
@@ -564,22 +578,34 @@ impl<T: RealField + Copy> RlsEstimator<T> {
                     (tp.dot(&Vector2::new(yp.x, yp.y)) + tc.dot(&Vector2::new(yc.x, yc.y))) * half;
                 let tm = (tp + tc) * half;
                 let h_t = h.row(0) * tm.x + h.row(1) * tm.y;
+                let (h_m, y_m, s_m) = if cfg.decorrelate_moment {
+                    let beta = cross2(&rbar, &tm);
+                    let var =
+                        st2 + sw2 * (r1.norm_squared() + r2.norm_squared() - beta * beta * two);
+                    (h.row(2) - h_t * beta, moment - y_t * beta, var.sqrt())
+                } else {
+                    (h.row(2).into_owned(), moment, sm)
+                };
                 let mut rows = Rows::<T>::zeros();
                 rows.set_row(0, &(h_t / sf));
-                rows.set_row(1, &(h.row(2) / sm));
-                (rows, Vector3::new(y_t / sf, moment / sm, z))
+                rows.set_row(1, &(h_m / s_m));
+                (rows, Vector3::new(y_t / sf, y_m / s_m, z))
             }
             None => {
+                let (fx, fy) = ((yp.x + yc.x) * half, (yp.y + yc.y) * half);
+                let (h_m, y_m, s_m) = if cfg.decorrelate_moment {
+                    let var = st2 + sw2 * (r1 - r2).norm_squared() * half;
+                    (
+                        h.row(2) - h.row(1) * rbar.x + h.row(0) * rbar.y,
+                        moment - (rbar.x * fy - rbar.y * fx),
+                        var.sqrt(),
+                    )
+                } else {
+                    (h.row(2).into_owned(), moment, sm)
+                };
                 let mut rows = h / sf;
-                rows.set_row(2, &(h.row(2) / sm));
-                (
-                    rows,
-                    Vector3::new(
-                        (yp.x + yc.x) * half / sf,
-                        (yp.y + yc.y) * half / sf,
-                        moment / sm,
-                    ),
-                )
+                rows.set_row(2, &(h_m / s_m));
+                (rows, Vector3::new(fx / sf, fy / sf, y_m / s_m))
             }
         };
         // Same first-order low-pass on both sides, restarted when the row set changes.
