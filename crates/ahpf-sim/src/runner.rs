@@ -13,7 +13,7 @@ pub use crate::presets::{ControllerKind, GainSet, default_controller_config};
 use crate::metrics::{self, ExtraMetrics, Metrics};
 use crate::plant::{Environment, Plant, PlantConfig, PlantState, SimError};
 use crate::scenario::{Scenario, ScenarioId};
-use crate::sensors::{SensorConfig, Sensors};
+use crate::sensors::{Reading, SensorConfig, Sensors};
 use crate::trace::{Sample, Trace};
 
 /// A surface retraction (contact-loss test): between `t0_s` and `t1_s` the plant's environment
@@ -129,6 +129,10 @@ pub struct Simulation {
     retracted: bool,
     /// The controller's projection-bound times at `AT_BOUND_FROM_S`.
     bound_at_start: BoundTimes<f64>,
+    /// Whether the tare maneuver (if the RLS settings ask for one) has been run.
+    tare_done: bool,
+    /// Plant time at which the scenario's clock starts: the tare's length, 0 without one.
+    t0_s: f64,
 }
 
 fn v3(a: &[f64; 3]) -> Vector3<f64> {
@@ -137,6 +141,19 @@ fn v3(a: &[f64; 3]) -> Vector3<f64> {
 
 fn v6(a: &[f64; 6]) -> Vector6<f64> {
     Vector6::from_column_slice(a)
+}
+
+/// The controller's measurement from one sensor reading.
+fn measurement(reading: &Reading) -> Measurement<f64> {
+    Measurement {
+        q: v6(&reading.q),
+        qd: v6(&reading.qd),
+        x_e: [v3(&reading.x_e[0]), v3(&reading.x_e[1])],
+        xd_e: [v3(&reading.xd_e[0]), v3(&reading.xd_e[1])],
+        x_t: v3(&reading.x_t),
+        xd_t: v3(&reading.xd_t),
+        f_e: [v3(&reading.f_e[0]), v3(&reading.f_e[1])],
+    }
 }
 
 fn xy(a: &[f64; 3]) -> Vector2<f64> {
@@ -176,6 +193,8 @@ impl Simulation {
             steps: 0,
             retracted: false,
             bound_at_start: BoundTimes::zero(),
+            tare_done: false,
+            t0_s: 0.0,
         })
     }
 
@@ -227,9 +246,51 @@ impl Simulation {
         &self.state
     }
 
-    /// Simulated time, s.
+    /// Simulated time on the scenario's clock, s: the plant's time minus the tare's length
+    /// (negative while the tare runs).
     pub fn time_s(&self) -> f64 {
-        self.plant.time_s()
+        self.plant.time_s() - self.t0_s
+    }
+
+    /// Runs the tare maneuver of the controller's RLS settings
+    /// ([`ahpf_core::estimators::RlsConfig::tare`]), once, before the scenario's first period:
+    /// the desired tip pose is the plant's start pose plus [`TarePlan::offset`](ahpf_core::estimators::rls::TarePlan::offset), the force set
+    /// points and the surface are the scenario's, the controller runs as in the task. Its
+    /// periods are not recorded; the scenario's clock starts when it ends, from rest at the
+    /// start pose. A controller error ends it and is returned as the step's error.
+    fn run_tare(&mut self) -> Result<Result<(), StepError>, RunError> {
+        self.tare_done = true;
+        let cfg = &self.opts.config;
+        let Some(plan) = cfg.rls().tare.filter(|_| cfg.runs_rls()) else {
+            return Ok(Ok(()));
+        };
+        let dt = self.opts.plant.dt_s;
+        let n = (plan.duration_s / dt).round() as usize;
+        self.t0_s = n as f64 * dt;
+        let start = v3(&self.plant.state().x_t);
+        let sc = self.opts.scenario;
+        for _ in 0..n {
+            let tp = self.plant.time_s();
+            let ps = self.plant.state();
+            let reading = self.sensors.read(tp - self.t0_s, &ps);
+            let meas = measurement(&reading);
+            let off = plan.offset(tp);
+            let reference = Reference {
+                x_td: start + off.x,
+                xd_td: off.xd,
+                xdd_td: off.xdd,
+                lambda_id: sc.lambda_id_n,
+                lambda_td: sc.lambda_td_n,
+                surface: sc.surface(),
+            };
+            let cmd = match self.controller.step(&mut self.state, &meas, &reference, dt) {
+                Ok(c) => c,
+                Err(e) => return Ok(Err(e)),
+            };
+            let tau: [f64; 6] = core::array::from_fn(|i| cmd.tau[i]);
+            self.plant.step(&tau)?;
+        }
+        Ok(Ok(()))
     }
 
     /// Number of control periods in the scenario.
@@ -241,8 +302,13 @@ impl Simulation {
     /// period. Returns the sample of this period, or the controller's error (the plant is
     /// then not advanced).
     pub fn step(&mut self) -> Result<Result<Sample, StepError>, RunError> {
+        if !self.tare_done
+            && let Err(e) = self.run_tare()?
+        {
+            return Ok(Err(e));
+        }
         let dt = self.opts.plant.dt_s;
-        let t = self.plant.time_s();
+        let t = self.time_s();
         if let Some(r) = self.opts.retraction {
             let inside = t >= r.t0_s && t < r.t1_s;
             if inside != self.retracted {
@@ -257,15 +323,7 @@ impl Simulation {
         }
         let ps = self.plant.state();
         let reading = self.sensors.read(t, &ps);
-        let meas = Measurement {
-            q: v6(&reading.q),
-            qd: v6(&reading.qd),
-            x_e: [v3(&reading.x_e[0]), v3(&reading.x_e[1])],
-            xd_e: [v3(&reading.xd_e[0]), v3(&reading.xd_e[1])],
-            x_t: v3(&reading.x_t),
-            xd_t: v3(&reading.xd_t),
-            f_e: [v3(&reading.f_e[0]), v3(&reading.f_e[1])],
-        };
+        let meas = measurement(&reading);
         let sc = &self.opts.scenario;
         let d = sc.desired(t);
         let reference = Reference {
@@ -364,7 +422,7 @@ impl Simulation {
             theta_d[k] = *v;
         }
         Sample {
-            t_s: ps.t_s,
+            t_s: ps.t_s - self.t0_s,
             q: ps.q,
             qd: ps.qd,
             tau: *tau,
@@ -421,7 +479,7 @@ impl Simulation {
                     trace.push(&s);
                 }
                 Err(e) => {
-                    fault = Some((self.plant.time_s(), e));
+                    fault = Some((self.time_s(), e));
                     break;
                 }
             }

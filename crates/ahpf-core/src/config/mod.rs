@@ -399,7 +399,8 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
                 .position_error(PositionError::TangentInContact)
                 .detection(ContactDetection::Gated(ContactHysteresis::standard()))
                 .object_frame(ObjectFrame::Identified)
-                .contact_mass(ContactMass::Identified),
+                .contact_mass(ContactMass::Identified)
+                .rls(RlsConfig::tared_by_maneuver()),
         }
     }
 
