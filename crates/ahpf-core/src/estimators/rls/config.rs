@@ -71,6 +71,19 @@ pub struct RlsConfig<T> {
     /// of `B − m g⃗` is never seen in S2/S3, even before the tip reaches the surface. It must
     /// exceed the vision position noise by a wide margin (typical 0.002 for 0.1 mm).
     pub free_space_clearance_m: Option<T>,
+    /// Excitation gate on the regressor's accelerations (`None`, typical for
+    /// [`Self::standard`]: off). The accelerations are differentiated vision velocities, so at
+    /// rest the regressor still carries their noise, and least squares fits the payload to
+    /// it (errors in variables: a static hold drives the mass towards zero). With
+    /// `Some(κ)` the linear (angular) acceleration enters the rows only while its filtered
+    /// mean square over `scale_block_s` exceeds `κ²` times the filtered noise variance of
+    /// `vision_velocity_noise`; otherwise the rows are the static ones (typical κ = 3). A row
+    /// that loses its dynamic part also loses what it told about the mass apart from the
+    /// biases: while the motion is below the noise, nothing is fitted along those directions.
+    pub excitation_snr: Option<T>,
+    /// Standard deviation of the vision twist noise per component, m/s and rad/s (typical
+    /// 5e-4, the README's); only used by `excitation_snr`.
+    pub vision_velocity_noise: T,
     /// Assumed white-noise standard deviation of the two wrist torques together, N·m (typical
     /// 0.07 = √2 · 0.05); only used with `decorrelate_moment`.
     pub torque_noise_nm: T,
@@ -104,6 +117,8 @@ impl<T: RealField + Copy> RlsConfig<T> {
             force_noise_n: c(0.7),
             moment_noise_nm: c(0.25),
             decorrelate_moment: false,
+            excitation_snr: None,
+            vision_velocity_noise: c(5.0e-4),
             free_space_clearance_m: None,
             torque_noise_nm: c(0.07),
             excitation_min: c(1.0e-9),
@@ -133,7 +148,9 @@ impl<T: RealField + Copy> RlsConfig<T> {
     pub fn tared_by_maneuver() -> Self {
         Self {
             filter_tau_s: T::from_subset(&0.02),
+            scale_block_s: T::from_subset(&0.2),
             decorrelate_moment: true,
+            excitation_snr: Some(T::from_subset(&3.0)),
             free_space_clearance_m: Some(T::from_subset(&0.002)),
             tare: Some(TarePlan::standard()),
             ..Self::untared()
@@ -196,6 +213,14 @@ impl<T: RealField + Copy> RlsConfig<T> {
         }
         if !pos(r.scale_block_s) {
             return Err(ConfigError::NotPositive("rls.scale_block_s"));
+        }
+        if let Some(k) = r.excitation_snr
+            && !pos(k)
+        {
+            return Err(ConfigError::NotPositive("rls.excitation_snr"));
+        }
+        if !pos(r.vision_velocity_noise) {
+            return Err(ConfigError::NotPositive("rls.vision_velocity_noise"));
         }
         if let Some(c) = r.free_space_clearance_m
             && !pos(c)

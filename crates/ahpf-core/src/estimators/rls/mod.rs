@@ -253,6 +253,10 @@ pub struct RlsEstimator<T: RealField + Copy> {
     /// Time since the filters last restarted, s.
     since_restart_s: T,
     scale: Scale<T>,
+    /// Excitation gate state: the filtered acceleration `(a_x, a_y, α)` and the running mean
+    /// squares of its linear and angular parts (see [`RlsConfig::excitation_snr`]).
+    acc_filt: Vector3<T>,
+    acc_ms: Vector2<T>,
     bias_frame: BiasFrame,
     /// Bounds `(m_lo, m_hi, max_c)` the reported payload is projected onto.
     bounds: Option<(T, T, T)>,
@@ -270,6 +274,8 @@ impl<T: RealField + Copy> PartialEq for RlsEstimator<T> {
             && self.filter_mode == o.filter_mode
             && self.since_restart_s == o.since_restart_s
             && self.scale == o.scale
+            && self.acc_filt == o.acc_filt
+            && self.acc_ms == o.acc_ms
             && self.bias_frame == o.bias_frame
     }
 }
@@ -315,6 +321,8 @@ impl<T: RealField + Copy> RlsEstimator<T> {
                 log_var: z,
                 blocks: z,
             },
+            acc_filt: Vector3::zeros(),
+            acc_ms: Vector2::zeros(),
             bias_frame: cfg.bias_frame,
             bounds: None,
         }
@@ -518,7 +526,13 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         // Everything at the middle of the interval [t − dt, t].
         let acc = (s.xd_t - p.xd_t) / dt;
         let omega = (s.xd_t.z + p.xd_t.z) * half;
-        let alpha = acc.z;
+        let (acc, alpha) = match cfg.excitation_snr {
+            Some(snr) => {
+                let (gl, ga) = next.excitation_gate(cfg, snr, &acc, dt);
+                (acc * gl, acc.z * ga)
+            }
+            None => (acc, acc.z),
+        };
         let theta = s.x_t.z - wrap(s.x_t.z - p.x_t.z) * half;
         let a = Vector2::new(acc.x, acc.y + gravity); // a_P − g⃗
         let z = T::zero();
@@ -659,6 +673,32 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         }
         next.scale_update(cfg, &resid, &used, dt);
         next
+    }
+
+    /// The excitation gate (see [`RlsConfig::excitation_snr`]): updates the filtered
+    /// acceleration and its running mean squares, and returns the factors (1 or 0) for the
+    /// linear and the angular acceleration in the regressor.
+    fn excitation_gate(&mut self, cfg: &RlsConfig<T>, snr: T, acc: &Vector3<T>, dt: T) -> (T, T) {
+        let one = T::one();
+        let two = T::from_subset(&2.0);
+        let k = dt / (cfg.filter_tau_s + dt);
+        self.acc_filt += (acc - self.acc_filt) * k;
+        let f = self.acc_filt;
+        if !f.iter().all(|v| v.is_finite()) {
+            self.acc_filt = Vector3::zeros();
+            self.acc_ms = Vector2::zeros();
+            return (T::zero(), T::zero());
+        }
+        let kw = dt / (cfg.scale_block_s + dt);
+        let sq = Vector2::new(f.x * f.x + f.y * f.y, f.z * f.z);
+        self.acc_ms += (sq - self.acc_ms) * kw;
+        // Variance of the differenced white velocity noise σ_v after the filter:
+        // 2 σ_v² k² / ((2 − k) dt²) per component.
+        let sv = cfg.vision_velocity_noise;
+        let floor = two * sv * sv * k * k / ((two - k) * dt * dt);
+        let thr = snr * snr * floor;
+        let on = |ms: T, comps: T| if ms > thr * comps { one } else { T::zero() };
+        (on(self.acc_ms.x, two), on(self.acc_ms.y, one))
     }
 
     /// Empties the row filters: the next sample starts them again.
