@@ -130,7 +130,7 @@ fn tare_plan_rejects_bad_settings_by_name() {
         ),
     ];
     for (plan, err) in cases {
-        assert_eq!(plan.validate(), Err(err.clone()));
+        assert_eq!(plan.validate(), Err(err));
         let cfg = RlsConfig {
             tare: Some(plan),
             ..RlsConfig::tared_by_maneuver()
