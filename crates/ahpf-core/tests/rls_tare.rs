@@ -396,10 +396,11 @@ fn physical(th: &Theta, cov: &Info) -> ([f64; 3], [f64; 3]) {
 /// agrees with the independent batch GLS on the tare-like motion with README noise and
 /// world biases, over eight seeds: mass, COM and the force-bias sums within 0.5 batch σ
 /// (the RLS filters its rows, so the two estimates differ by a fraction of σ), and the RLS's
-/// reported σ between 0.8 and 1.75 times the batch's: the 20 ms row filter attenuates the
-/// 6.1 Hz excitation by |H| = 0.79 while the batch-means scale measures the noise at low
-/// frequency, so the report is high by up to 1/|H| = 1.26, times the scale's own sampling
-/// spread (30 blocks × 3 rows: e^{±0.23} at 2σ in variance) and the Student widening.
+/// reported σ between 0.8 and 1.75 times the batch's: the 10 ms row filter attenuates the
+/// 6.1 Hz excitation by |H| = 0.94 while the batch-means scale measures the noise at low
+/// frequency, so the report is high by up to 1/|H| = 1.07, times the scale's own sampling
+/// spread (30 blocks × 3 rows, partly correlated: up to e^{±0.5} at 2σ in variance) and the
+/// Student widening (measured: 0.96–1.41).
 /// The batch itself is within 3σ of the truth.
 #[test]
 fn decorrelated_rls_agrees_with_an_independent_batch_gls() {

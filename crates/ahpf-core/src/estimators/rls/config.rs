@@ -139,15 +139,18 @@ impl<T: RealField + Copy> RlsConfig<T> {
         }
     }
 
-    /// [`Self::untared`] for a controller that runs the tare maneuver before the task: the
-    /// biases are real unknowns (2 N, 0.2 N·m prior), [`TarePlan::standard`] makes them
-    /// identifiable, the moment row is decorrelated from the force rows
-    /// (`decorrelate_moment`), and the row filter is shortened to 20 ms (the tare's 4–5 Hz
-    /// excitation is then attenuated by 1.2 instead of 1.9, and its accelerations dwarf the
-    /// differentiated-velocity noise the filter is there to keep out).
+    /// [`Self::untared`] for a controller that runs the tare maneuver before the task (the
+    /// default law's settings): the biases are real unknowns (2 N, 0.2 N·m prior),
+    /// [`TarePlan::standard`] makes them identifiable, the moment row is decorrelated from the
+    /// force rows (`decorrelate_moment`), free-space rows are used while the tip is 2 mm clear
+    /// of a surface, the accelerations are gated by their noise (`excitation_snr` 3), the row
+    /// filter is 10 ms (the tare's 6.1 Hz excitation passes with |H| = 0.94, where the 50 ms
+    /// filter's 0.46 would make the low-frequency noise scale overstate the error 2.2×; the
+    /// tare's 9–13 m/s² dwarf the 0.05 m/s² of filtered differentiated-velocity noise) and
+    /// the scale blocks are 0.2 s (twenty filter time constants; more blocks, a steadier scale).
     pub fn tared_by_maneuver() -> Self {
         Self {
-            filter_tau_s: T::from_subset(&0.02),
+            filter_tau_s: T::from_subset(&0.01),
             scale_block_s: T::from_subset(&0.2),
             decorrelate_moment: true,
             excitation_snr: Some(T::from_subset(&3.0)),

@@ -51,19 +51,32 @@
 //!    `(R(θ_a) − R(θ_b)) B` has singular values `2 |sin((θ_a − θ_b)/2)|`: `B`, then `m`,
 //!    follow; the moment `C + g (R m c)_x` at three headings gives `C` and `m c`.
 //!
-//! **Tare phase.** So the controller can make everything identifiable before the task, the
-//! RLS accepts any motion; two recipes, derived from the algebra above (checked on synthetic
-//! data in `tests/rls_bias.rs`, not yet in closed loop):
-//! for wrist-fixed biases, hold still for `T ≥ 1 s` at each of three headings 0.5 rad apart;
-//! for world-fixed biases, oscillate the tip vertically and in heading (e.g. 10 mm and
-//! 0.2 rad at 2–3 Hz) for a few seconds in free space. Without a tare, the unidentifiable
-//! combinations keep their prior (zero bias, 1σ `bias_force_prior_n`/`bias_torque_prior_nm`)
-//! and [`RlsEstimator::std_devs`] says so.
+//! **Tare maneuver.** So the controller can make everything identifiable before the task,
+//! [`TarePlan`] (module [`tare`]) shakes the tip along x and y and in heading at three
+//! distinct frequencies for a few seconds; the application runs it before the task (the
+//! `ahpf-sim` runner does when [`RlsConfig::tare`] is set). With the README's noise it brings
+//! the mass to ~0.07 % and the COM to ~0.2 mm (1σ) with world-fixed biases (`RLS.md`). For
+//! wrist-fixed biases static holds at three headings 0.5 rad apart would also do.
 //!
-//! **Default prior.** [`RlsConfig::standard`] assumes tared sensors (bias priors 1e-3 N,
-//! 1e-4 N·m): a contact-force estimate that uses the mass alone needs a mass that absorbs a
-//! vertical bias. [`RlsConfig::untared`] (2 N, 0.2 N·m) makes the biases real unknowns, to
-//! be paired with a contact-force estimate on [`RlsEstimator::unbiased`] wrenches.
+//! **Settings.** [`RlsConfig::standard`] (the paper preset's) assumes tared sensors (bias
+//! priors 1e-3 N, 1e-4 N·m): a contact-force estimate without a tare is better served by a
+//! mass that absorbs a vertical bias. [`RlsConfig::untared`] (2 N, 0.2 N·m) makes the biases
+//! real unknowns. [`RlsConfig::tared_by_maneuver`] (the default law's) adds the tare and the
+//! options below that it needs: the decorrelated moment row, free-space rows while the tip is
+//! clear of a surface ([`RlsConfig::contact_normal`]) and the excitation gate.
+//!
+//! **Decorrelated moment row** ([`RlsConfig::decorrelate_moment`]): the tip moment's noise
+//! contains `Σ rᵢ × nᵢ`, correlated with the force rows' `Σ nᵢ`; the row used is the tip
+//! moment minus its noise regression on the force rows, i.e. the moment about the grasp
+//! midpoint `M − r̄ × F` in free space (`r̄ = (r₁ + r₂)/2`, residual variance
+//! `σ_τ² + σ_w² |r₁ − r₂|²/2`) and `M − (r̄ × t) F_t` in contact (variance
+//! `σ_τ² + σ_w² (|r₁|² + |r₂|² − 2 (r̄ × t)²)`), with `σ_w² = force_noise_n²/2` per wrist
+//! and `σ_τ = torque_noise_nm`: generalised least squares (Aitken 1935) for independent
+//! wrist noises, the same linear combination applied to the regressor and the measurement.
+//!
+//! **Excitation gate** ([`RlsConfig::excitation_snr`]): the differentiated accelerations
+//! enter the rows only while their filtered mean square exceeds `κ²` times their filtered
+//! noise variance; below it the rows are the static ones (no errors-in-variables fit at rest).
 //!
 //! # Signals
 //!
