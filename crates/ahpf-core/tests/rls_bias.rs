@@ -157,6 +157,7 @@ fn run<T: RealField + Copy + Into<f64>>(
         excitation_min: t(cfg64.excitation_min),
         scale_block_s: t(cfg64.scale_block_s),
         decorrelate_moment: cfg64.decorrelate_moment,
+        wrench_delay_s: t(cfg64.wrench_delay_s),
         excitation_snr: cfg64.excitation_snr.map(t),
         vision_velocity_noise: t(cfg64.vision_velocity_noise),
         torque_noise_nm: t(cfg64.torque_noise_nm),

@@ -152,6 +152,20 @@ fn tare_plan_rejects_bad_settings_by_name() {
             },
             ConfigError::NotPositive("rls.free_space_clearance_m"),
         ),
+        (
+            RlsConfig {
+                wrench_delay_s: -1e-4,
+                ..RlsConfig::tared_by_maneuver()
+            },
+            ConfigError::OutOfRange("rls.wrench_delay_s"),
+        ),
+        (
+            RlsConfig {
+                excitation_snr: Some(0.0),
+                ..RlsConfig::tared_by_maneuver()
+            },
+            ConfigError::NotPositive("rls.excitation_snr"),
+        ),
     ];
     for (cfg, err) in bad {
         assert_eq!(cfg.validate(), Err(err));

@@ -66,6 +66,11 @@ fn run(
 ) -> Outcome {
     let mut opts = opts_of(id);
     opts.sensors = sensors(bias, seed);
+    run_with(opts)
+}
+
+/// Runs the options to the end and compares the RLS's final estimate with the plant.
+fn run_with(opts: RunOptions) -> Outcome {
     let m_true = opts.plant.params.object_mass_kg;
     let mut sim = Simulation::new(opts).expect("simulation");
     let mut trace = Trace::default();
@@ -255,4 +260,114 @@ fn reported_two_sigma_covers_mass_and_com_errors_on_90_pct_of_24_draws() {
     assert!(mass_in >= need, "mass inside 2σ on {mass_in}/{n}");
     assert!(cx_in >= need, "COM x inside 2σ on {cx_in}/{n}");
     assert!(cy_in >= need, "COM y inside 2σ on {cy_in}/{n}");
+}
+
+/// The tare on the fourteen off-design plants (`ahpf_sim::plants::off_design`: object
+/// 0.5–3 kg, inertia ×0.5–3, COM up to 40 mm off, link masses ×0.6–1.5, stiffness), S1 and S2
+/// with README noise and the `xy-bias` pattern, S2 also without bias (same seed): no fault,
+/// mass and each COM component inside the reported 2σ on at least 90 % of the runs (S1 and S2
+/// share the plant's seed, so these are 14 draws, not 28), and the bias costing
+/// S2's contact force at most 0.01 N. The bars are printed, not asserted here: the
+/// noise-limited σ of `m c` is in kg·m, so a 0.5 kg object has twice the COM σ of the 1 kg
+/// design object, and the contact error's noise floor is the law's (0.16–0.26 N here).
+#[test]
+fn the_tare_identifies_payloads_it_was_not_tuned_on() {
+    let cases = ahpf_sim::plants::off_design();
+    let bias = PATTERNS[1].1;
+    let mut jobs = Vec::new();
+    for (k, c) in cases.iter().enumerate() {
+        for (id, b) in [
+            (ScenarioId::S1, bias),
+            (ScenarioId::S2, bias),
+            (ScenarioId::S2, [[0.0; 3]; 2]),
+        ] {
+            jobs.push((k, c.name.clone(), c.params.clone(), id, b));
+        }
+    }
+    let out = run_all(&jobs, |(k, _, params, id, b)| {
+        let mut opts = default_law(*id);
+        opts.plant.params = params.clone();
+        opts.sensors = sensors(*b, 200 + *k as u64);
+        run_with(opts)
+    });
+    let (mut n, mut inside) = (0, [0usize; 3]);
+    for (j, ((_, name, _, id, b), o)) in jobs.iter().zip(&out).enumerate() {
+        let biased = b[0][0] != 0.0;
+        let label = if biased { "bias" } else { "no bias" };
+        print(&format!("{} {name} {label}", id.name()), o);
+        assert!(!o.faulted, "{name} {id:?} {label}: fault");
+        if !biased {
+            let c0 = o.contact_rms.expect("contact");
+            let c = out[j - 1].contact_rms.expect("contact");
+            assert!(
+                c <= c0 + 0.01,
+                "{name}: contact {c} N with bias, {c0} N without"
+            );
+            continue;
+        }
+        n += 1;
+        let ok = [
+            o.mass_err_pct.abs() <= 2.0 * o.sd_mass_pct,
+            o.com_err.x.abs() <= 2.0 * o.sd_com.x,
+            o.com_err.y.abs() <= 2.0 * o.sd_com.y,
+        ];
+        for (c, k) in inside.iter_mut().zip(ok) {
+            *c += usize::from(k);
+        }
+    }
+    eprintln!(
+        "inside 2σ on the {n} biased runs: mass {}, COM x {}, COM y {}",
+        inside[0], inside[1], inside[2]
+    );
+    for (c, what) in inside.iter().zip(["mass", "COM x", "COM y"]) {
+        assert!(*c as f64 >= 0.9 * n as f64, "{what} inside 2σ on {c}/{n}");
+    }
+}
+
+/// Exact sensors with the `xy-bias` pattern on every off-design plant, S1: the simulator's
+/// F/T reading is the mean over the last substep (half a substep behind the vision twist),
+/// and with that delay compensated (`wrench_delay_s`, set by `default_controller_config`) the
+/// tare identifies the payload to the plant's own accuracy: mass within 0.005 %, COM within
+/// 0.02 mm. Uncompensated, the same runs are off by ~0.03 % in mass (the mismatch at the
+/// tare's 5–6 Hz), which is asserted too, so the compensation is shown to matter.
+#[test]
+fn exact_sensors_with_bias_identify_the_payload_once_the_wrench_timing_is_compensated() {
+    let cases = ahpf_sim::plants::off_design();
+    let jobs: Vec<(String, ahpf_sim::plant::SystemParams, bool)> = cases
+        .iter()
+        .flat_map(|c| [true, false].map(|comp| (c.name.clone(), c.params.clone(), comp)))
+        .collect();
+    let out = run_all(&jobs, |(_, params, comp)| {
+        let mut opts = default_law(ScenarioId::S1);
+        opts.plant.params = params.clone();
+        opts.sensors = SensorConfig {
+            ft_bias: PATTERNS[1].1,
+            ..SensorConfig::default()
+        };
+        if !comp {
+            let rls = RlsConfig {
+                wrench_delay_s: 0.0,
+                ..*opts.config.rls()
+            };
+            opts.config = ahpf_core::ConfigBuilder::preset(
+                ahpf_core::config::Preset::FullWrench,
+                ahpf_core::Scheme::Ahpf,
+            )
+            .rls(rls)
+            .build()
+            .expect("config");
+        }
+        run_with(opts)
+    });
+    for ((name, _, comp), o) in jobs.iter().zip(&out) {
+        let label = if *comp { "compensated" } else { "δ = 0" };
+        print(&format!("exact S1 {name}, {label}"), o);
+        assert!(!o.faulted, "{name}: fault");
+        if *comp {
+            assert!(o.mass_err_pct.abs() <= 0.005, "{name}: {o:?}");
+            assert!(o.com_err.norm() <= 0.02, "{name}: {o:?}");
+        } else {
+            assert!(o.mass_err_pct.abs() >= 0.02, "{name}: {o:?}");
+        }
+    }
 }

@@ -56,6 +56,16 @@ pub struct RlsConfig<T> {
     /// Assumed white-noise standard deviation of the moment row, N·m (typical 0.25: two
     /// 0.05 N·m torques plus 0.5 N on the paper grasp's 0.34 m tip→grasp lever arms).
     pub moment_noise_nm: T,
+    /// Delay of the wrist-wrench samples relative to the vision twist samples, s (typical 0:
+    /// both instantaneous at the sample time). The accelerations are velocity differences,
+    /// centred half a period back; the wrench is taken there too, as the mean of the two
+    /// samples for 0 and by linear interpolation towards the newer sample for a delay `δ`
+    /// (weight `½ + δ/dt` on it, at most 1: delays above half a period are not compensated).
+    /// A wrench that is the mean over the last integration step `h` (the simulator's) is
+    /// delayed by `h/2`; an F/T sensor's anti-aliasing filter delays by its group delay. An
+    /// uncompensated `δ` under the tare's 5–6 Hz biases the mass by about `−(ω δ)²/2` and a
+    /// sampling mismatch of the same order (measured: −0.033 % at `δ = 0.5 ms`).
+    pub wrench_delay_s: T,
     /// Decorrelate the moment row from the force rows (generalised least squares, Aitken
     /// 1935): the moment about the tip carries the lever-arm moment `Σ rᵢ × nᵢ` of the wrist
     /// force noise, correlated with the force rows' noise `Σ nᵢ`; subtracting its regression
@@ -116,6 +126,7 @@ impl<T: RealField + Copy> RlsConfig<T> {
             bias_torque_prior_nm: c(1.0e-4),
             force_noise_n: c(0.7),
             moment_noise_nm: c(0.25),
+            wrench_delay_s: c(0.0),
             decorrelate_moment: false,
             excitation_snr: None,
             vision_velocity_noise: c(5.0e-4),
@@ -216,6 +227,9 @@ impl<T: RealField + Copy> RlsConfig<T> {
         }
         if !pos(r.scale_block_s) {
             return Err(ConfigError::NotPositive("rls.scale_block_s"));
+        }
+        if !(r.wrench_delay_s.is_finite() && r.wrench_delay_s >= T::zero()) {
+            return Err(ConfigError::OutOfRange("rls.wrench_delay_s"));
         }
         if let Some(k) = r.excitation_snr
             && !pos(k)

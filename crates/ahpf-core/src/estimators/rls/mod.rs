@@ -582,7 +582,18 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             z, mrow.x, mrow.y, alpha, l1.x, l1.y, one, l2.x, l2.y, one,
         ]);
         let (yp, yc) = (measured(&p), measured(s));
-        let moment = (yp.z + yc.z) * half;
+        // The wrench at the interval's middle: the mean of its two ends for instantaneous
+        // samples, weighted towards the newer one for samples delayed by `wrench_delay_s`.
+        let delay = cfg.wrench_delay_s;
+        let wn = (half + delay / dt).min(one);
+        let mid = |a: T, b: T| {
+            if delay > z {
+                a * (one - wn) + b * wn
+            } else {
+                (a + b) * half
+            }
+        };
+        let moment = mid(yp.z, yc.z);
         let contact = s.normal.is_some();
         let (sf, sm) = (cfg.force_noise_n, cfg.moment_noise_nm);
         // Decorrelated moment row (GLS): the moment about the tip carries the lever-arm moment
@@ -601,8 +612,10 @@ impl<T: RealField + Copy> RlsEstimator<T> {
                 // Each sample's force on its own tangent: the normal force cancels exactly.
                 let tc = perp(&n);
                 let tp = p.normal.map_or(tc, |np| perp(&np));
-                let y_t =
-                    (tp.dot(&Vector2::new(yp.x, yp.y)) + tc.dot(&Vector2::new(yc.x, yc.y))) * half;
+                let y_t = mid(
+                    tp.dot(&Vector2::new(yp.x, yp.y)),
+                    tc.dot(&Vector2::new(yc.x, yc.y)),
+                );
                 let tm = (tp + tc) * half;
                 let h_t = h.row(0) * tm.x + h.row(1) * tm.y;
                 let (h_m, y_m, s_m) = if cfg.decorrelate_moment {
@@ -619,7 +632,7 @@ impl<T: RealField + Copy> RlsEstimator<T> {
                 (rows, Vector3::new(y_t / sf, y_m / s_m, z))
             }
             None => {
-                let (fx, fy) = ((yp.x + yc.x) * half, (yp.y + yc.y) * half);
+                let (fx, fy) = (mid(yp.x, yc.x), mid(yp.y, yc.y));
                 let (h_m, y_m, s_m) = if cfg.decorrelate_moment {
                     let var = st2 + sw2 * (r1 - r2).norm_squared() * half;
                     (
