@@ -371,3 +371,45 @@ fn exact_sensors_with_bias_identify_the_payload_once_the_wrench_timing_is_compen
         }
     }
 }
+
+/// The contact-force estimate's error bound: S2 and S3 after the tare, README noise, the
+/// `xy-bias` pattern; in contact after 2 s, each sample's `λ̂_t − λ_t` (the plant's penalty
+/// force) lies inside the RLS's 2σ `contact_force_sample_std` on at least 90 % of the samples,
+/// and the mass-and-bias part of it (`contact_force_std`) is below 0.05 N.
+#[test]
+fn contact_force_estimate_error_stays_inside_its_reported_bound() {
+    for id in [ScenarioId::S2, ScenarioId::S3] {
+        let mut opts = default_law(id);
+        opts.sensors = sensors(PATTERNS[1].1, 77);
+        let cfg = *opts.config.rls();
+        let mut sim = Simulation::new(opts).expect("simulation");
+        let (mut n, mut inside, mut worst_part, mut e2, mut sd2) = (0, 0, 0.0f64, 0.0, 0.0);
+        for _ in 0..sim.total_steps() {
+            let s = sim.step().expect("plant").expect("controller step");
+            if s.t_s < 2.0 || !s.in_contact {
+                continue;
+            }
+            let rls = sim.controller_state().rls();
+            let nrm = Vector2::from(s.normal);
+            let sd = rls.contact_force_sample_std(&cfg, &nrm, 9.81);
+            let e = s.lambda_t_hat - s.lambda_t_true;
+            n += 1;
+            inside += usize::from(e.abs() <= 2.0 * sd);
+            worst_part = worst_part.max(rls.contact_force_std(&nrm, 9.81));
+            e2 += e * e;
+            sd2 += sd * sd;
+        }
+        let frac = inside as f64 / n as f64;
+        eprintln!(
+            "{}: λ̂ error RMS {:.3} N, reported 1σ RMS {:.3} N, inside 2σ on {:.1} % of {n} samples, \
+             mass-and-bias part at most {worst_part:.4} N",
+            id.name(),
+            (e2 / n as f64).sqrt(),
+            (sd2 / n as f64).sqrt(),
+            frac * 100.0
+        );
+        assert!(n > 5000, "{id:?}: too little contact");
+        assert!(frac >= 0.9, "{id:?}: inside 2σ on {frac}");
+        assert!(worst_part < 0.05, "{id:?}: {worst_part}");
+    }
+}

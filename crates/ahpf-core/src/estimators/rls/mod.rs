@@ -490,6 +490,22 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         self.std_along(&g)
     }
 
+    /// One standard deviation (N) of one sample of the bias-corrected contact-force estimate:
+    /// [`Self::contact_force_std`] and the sample's own wrist-force noise along the normal,
+    /// `force_noise_n` (both wrists) times the online residual scale. The error bound to put
+    /// on a raw `λ̂_t`; a filtered `λ̂_t` keeps the first part and loses most of the second.
+    pub fn contact_force_sample_std(
+        &self,
+        cfg: &RlsConfig<T>,
+        normal: &Vector2<T>,
+        gravity: T,
+    ) -> T {
+        let e = self.contact_force_std(normal, gravity);
+        let n2 = normal.norm_squared();
+        let w = cfg.force_noise_n * cfg.force_noise_n * n2 * self.scale.var.max(T::zero());
+        (e * e + w).sqrt()
+    }
+
     /// The estimator with its reported payload projected onto `m ∈ [m_lo, m_hi]` (kg) and a
     /// tip→COM distance of at most `max_c_m` (m); the first-moment entries are rescaled to
     /// keep the identified COM direction. Only what [`Self::estimate`] and
