@@ -156,6 +156,7 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
                 })
                 .position_error(PositionError::TangentInContact)
                 .detection(ContactDetection::Gated(ContactHysteresis::standard()))
+                .rls(RlsConfig::tared_by_maneuver())
                 .identified_payload_if(scheme == Scheme::Ahpf),
         }
     }

@@ -51,19 +51,32 @@
 //!    `(R(θ_a) − R(θ_b)) B` has singular values `2 |sin((θ_a − θ_b)/2)|`: `B`, then `m`,
 //!    follow; the moment `C + g (R m c)_x` at three headings gives `C` and `m c`.
 //!
-//! **Tare phase.** So the controller can make everything identifiable before the task, the
-//! RLS accepts any motion; two recipes, derived from the algebra above (checked on synthetic
-//! data in `tests/rls_bias.rs`, not yet in closed loop):
-//! for wrist-fixed biases, hold still for `T ≥ 1 s` at each of three headings 0.5 rad apart;
-//! for world-fixed biases, oscillate the tip vertically and in heading (e.g. 10 mm and
-//! 0.2 rad at 2–3 Hz) for a few seconds in free space. Without a tare, the unidentifiable
-//! combinations keep their prior (zero bias, 1σ `bias_force_prior_n`/`bias_torque_prior_nm`)
-//! and [`RlsEstimator::std_devs`] says so.
+//! **Tare maneuver.** So the controller can make everything identifiable before the task,
+//! [`TarePlan`] (module [`tare`]) shakes the tip along x and y and in heading at three
+//! distinct frequencies for a few seconds; the application runs it before the task (the
+//! `ahpf-sim` runner does when [`RlsConfig::tare`] is set). With the README's noise it brings
+//! the mass to ~0.07 % and the COM to ~0.2 mm (1σ) with world-fixed biases (`RLS.md`). For
+//! wrist-fixed biases static holds at three headings 0.5 rad apart would also do.
 //!
-//! **Default prior.** [`RlsConfig::standard`] assumes tared sensors (bias priors 1e-3 N,
-//! 1e-4 N·m): a contact-force estimate that uses the mass alone needs a mass that absorbs a
-//! vertical bias. [`RlsConfig::untared`] (2 N, 0.2 N·m) makes the biases real unknowns, to
-//! be paired with a contact-force estimate on [`RlsEstimator::unbiased`] wrenches.
+//! **Settings.** [`RlsConfig::standard`] (the paper preset's) assumes tared sensors (bias
+//! priors 1e-3 N, 1e-4 N·m): a contact-force estimate without a tare is better served by a
+//! mass that absorbs a vertical bias. [`RlsConfig::untared`] (2 N, 0.2 N·m) makes the biases
+//! real unknowns. [`RlsConfig::tared_by_maneuver`] (the default law's) adds the tare and the
+//! options below that it needs: the decorrelated moment row, free-space rows while the tip is
+//! clear of a surface ([`RlsConfig::contact_normal`]) and the excitation gate.
+//!
+//! **Decorrelated moment row** ([`RlsConfig::decorrelate_moment`]): the tip moment's noise
+//! contains `Σ rᵢ × nᵢ`, correlated with the force rows' `Σ nᵢ`; the row used is the tip
+//! moment minus its noise regression on the force rows, i.e. the moment about the grasp
+//! midpoint `M − r̄ × F` in free space (`r̄ = (r₁ + r₂)/2`, residual variance
+//! `σ_τ² + σ_w² |r₁ − r₂|²/2`) and `M − (r̄ × t) F_t` in contact (variance
+//! `σ_τ² + σ_w² (|r₁|² + |r₂|² − 2 (r̄ × t)²)`), with `σ_w² = force_noise_n²/2` per wrist
+//! and `σ_τ = torque_noise_nm`: generalised least squares (Aitken 1935) for independent
+//! wrist noises, the same linear combination applied to the regressor and the measurement.
+//!
+//! **Excitation gate** ([`RlsConfig::excitation_snr`]): the differentiated accelerations
+//! enter the rows only while their filtered mean square exceeds `κ²` times their filtered
+//! noise variance; below it the rows are the static ones (no errors-in-variables fit at rest).
 //!
 //! # Signals
 //!
@@ -139,8 +152,10 @@ use nalgebra::{Matrix2, RealField, SMatrix, SVector, Vector2, Vector3, Vector4, 
 use crate::grasp::{cross2, perp, rot2, wrap_angle as wrap};
 
 mod config;
+pub mod tare;
 
 pub use config::{BiasFrame, RlsConfig};
+pub use tare::{TareOffset, TarePlan};
 
 /// Number of identified parameters: `(m, m c_x, m c_y, I_P)` then the two wrists' biases
 /// `(b_x, b_y, τ)`.
@@ -252,6 +267,10 @@ pub struct RlsEstimator<T: RealField + Copy> {
     /// Time since the filters last restarted, s.
     since_restart_s: T,
     scale: Scale<T>,
+    /// Excitation gate state: the filtered acceleration `(a_x, a_y, α)` and the running mean
+    /// squares of its linear and angular parts (see [`RlsConfig::excitation_snr`]).
+    acc_filt: Vector3<T>,
+    acc_ms: Vector2<T>,
     bias_frame: BiasFrame,
     /// Bounds `(m_lo, m_hi, max_c)` the reported payload is projected onto.
     bounds: Option<(T, T, T)>,
@@ -269,6 +288,8 @@ impl<T: RealField + Copy> PartialEq for RlsEstimator<T> {
             && self.filter_mode == o.filter_mode
             && self.since_restart_s == o.since_restart_s
             && self.scale == o.scale
+            && self.acc_filt == o.acc_filt
+            && self.acc_ms == o.acc_ms
             && self.bias_frame == o.bias_frame
     }
 }
@@ -314,6 +335,8 @@ impl<T: RealField + Copy> RlsEstimator<T> {
                 log_var: z,
                 blocks: z,
             },
+            acc_filt: Vector3::zeros(),
+            acc_ms: Vector2::zeros(),
             bias_frame: cfg.bias_frame,
             bounds: None,
         }
@@ -468,6 +491,22 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         self.std_along(&g)
     }
 
+    /// One standard deviation (N) of one sample of the bias-corrected contact-force estimate:
+    /// [`Self::contact_force_std`] and the sample's own wrist-force noise along the normal,
+    /// `force_noise_n` (both wrists) times the online residual scale. The error bound to put
+    /// on a raw `λ̂_t`; a filtered `λ̂_t` keeps the first part and loses most of the second.
+    pub fn contact_force_sample_std(
+        &self,
+        cfg: &RlsConfig<T>,
+        normal: &Vector2<T>,
+        gravity: T,
+    ) -> T {
+        let e = self.contact_force_std(normal, gravity);
+        let n2 = normal.norm_squared();
+        let w = cfg.force_noise_n * cfg.force_noise_n * n2 * self.scale.var.max(T::zero());
+        (e * e + w).sqrt()
+    }
+
     /// The estimator with its reported payload projected onto `m ∈ [m_lo, m_hi]` (kg) and a
     /// tip→COM distance of at most `max_c_m` (m); the first-moment entries are rescaled to
     /// keep the identified COM direction. Only what [`Self::estimate`] and
@@ -517,11 +556,18 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         // Everything at the middle of the interval [t − dt, t].
         let acc = (s.xd_t - p.xd_t) / dt;
         let omega = (s.xd_t.z + p.xd_t.z) * half;
-        let alpha = acc.z;
+        let (acc, alpha) = match cfg.excitation_snr {
+            Some(snr) => {
+                let (gl, ga) = next.excitation_gate(cfg, snr, &acc, dt);
+                (acc * gl, acc.z * ga)
+            }
+            None => (acc, acc.z),
+        };
         let theta = s.x_t.z - wrap(s.x_t.z - p.x_t.z) * half;
         let a = Vector2::new(acc.x, acc.y + gravity); // a_P − g⃗
         let z = T::zero();
         let one = T::one();
+        let two = T::from_subset(&2.0);
         let w2 = omega * omega;
         // Force rows: [a, (αS − ω²I) R, 0], with R = R(θ) = [[c, −s], [s, c]] expanded.
         let (sn, cs) = theta.sin_cos();
@@ -553,34 +599,70 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             z, mrow.x, mrow.y, alpha, l1.x, l1.y, one, l2.x, l2.y, one,
         ]);
         let (yp, yc) = (measured(&p), measured(s));
-        let moment = (yp.z + yc.z) * half;
+        // The wrench at the interval's middle: the mean of its two ends for instantaneous
+        // samples, weighted towards the newer one for samples delayed by `wrench_delay_s`.
+        let delay = cfg.wrench_delay_s;
+        let wn = (half + delay / dt).min(one);
+        let mid = |a: T, b: T| {
+            if delay > z {
+                a * (one - wn) + b * wn
+            } else {
+                (a + b) * half
+            }
+        };
+        let moment = mid(yp.z, yc.z);
         let contact = s.normal.is_some();
         let (sf, sm) = (cfg.force_noise_n, cfg.moment_noise_nm);
+        // Decorrelated moment row (GLS): the moment about the tip carries the lever-arm moment
+        // of the wrist force noise, correlated with the force rows; removing its regression on
+        // them leaves the moment about the grasp midpoint (free space) or its tangential
+        // analogue (contact), with the residual variance below.
+        let tip_sum = Vector2::new(p.x_t.x + s.x_t.x, p.x_t.y + s.x_t.y);
+        let [p1p, p2p] = p.p_e;
+        let [p1c, p2c] = s.p_e;
+        let (r1, r2) = ((p1p + p1c - tip_sum) * half, (p2p + p2c - tip_sum) * half);
+        let rbar = (r1 + r2) * half;
+        let sw2 = sf * sf * half;
+        let st2 = cfg.torque_noise_nm * cfg.torque_noise_nm;
         let (rows, ys) = match s.normal {
             Some(n) => {
                 // Each sample's force on its own tangent: the normal force cancels exactly.
                 let tc = perp(&n);
                 let tp = p.normal.map_or(tc, |np| perp(&np));
-                let y_t =
-                    (tp.dot(&Vector2::new(yp.x, yp.y)) + tc.dot(&Vector2::new(yc.x, yc.y))) * half;
+                let y_t = mid(
+                    tp.dot(&Vector2::new(yp.x, yp.y)),
+                    tc.dot(&Vector2::new(yc.x, yc.y)),
+                );
                 let tm = (tp + tc) * half;
                 let h_t = h.row(0) * tm.x + h.row(1) * tm.y;
+                let (h_m, y_m, s_m) = if cfg.decorrelate_moment {
+                    let beta = cross2(&rbar, &tm);
+                    let var =
+                        st2 + sw2 * (r1.norm_squared() + r2.norm_squared() - beta * beta * two);
+                    (h.row(2) - h_t * beta, moment - y_t * beta, var.sqrt())
+                } else {
+                    (h.row(2).into_owned(), moment, sm)
+                };
                 let mut rows = Rows::<T>::zeros();
                 rows.set_row(0, &(h_t / sf));
-                rows.set_row(1, &(h.row(2) / sm));
-                (rows, Vector3::new(y_t / sf, moment / sm, z))
+                rows.set_row(1, &(h_m / s_m));
+                (rows, Vector3::new(y_t / sf, y_m / s_m, z))
             }
             None => {
+                let (fx, fy) = (mid(yp.x, yc.x), mid(yp.y, yc.y));
+                let (h_m, y_m, s_m) = if cfg.decorrelate_moment {
+                    let var = st2 + sw2 * (r1 - r2).norm_squared() * half;
+                    (
+                        h.row(2) - h.row(1) * rbar.x + h.row(0) * rbar.y,
+                        moment - (rbar.x * fy - rbar.y * fx),
+                        var.sqrt(),
+                    )
+                } else {
+                    (h.row(2).into_owned(), moment, sm)
+                };
                 let mut rows = h / sf;
-                rows.set_row(2, &(h.row(2) / sm));
-                (
-                    rows,
-                    Vector3::new(
-                        (yp.x + yc.x) * half / sf,
-                        (yp.y + yc.y) * half / sf,
-                        moment / sm,
-                    ),
-                )
+                rows.set_row(2, &(h_m / s_m));
+                (rows, Vector3::new(fx / sf, fy / sf, y_m / s_m))
             }
         };
         // Same first-order low-pass on both sides, restarted when the row set changes.
@@ -634,6 +716,32 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         }
         next.scale_update(cfg, &resid, &used, dt);
         next
+    }
+
+    /// The excitation gate (see [`RlsConfig::excitation_snr`]): updates the filtered
+    /// acceleration and its running mean squares, and returns the factors (1 or 0) for the
+    /// linear and the angular acceleration in the regressor.
+    fn excitation_gate(&mut self, cfg: &RlsConfig<T>, snr: T, acc: &Vector3<T>, dt: T) -> (T, T) {
+        let one = T::one();
+        let two = T::from_subset(&2.0);
+        let k = dt / (cfg.filter_tau_s + dt);
+        self.acc_filt += (acc - self.acc_filt) * k;
+        let f = self.acc_filt;
+        if !f.iter().all(|v| v.is_finite()) {
+            self.acc_filt = Vector3::zeros();
+            self.acc_ms = Vector2::zeros();
+            return (T::zero(), T::zero());
+        }
+        let kw = dt / (cfg.scale_block_s + dt);
+        let sq = Vector2::new(f.x * f.x + f.y * f.y, f.z * f.z);
+        self.acc_ms += (sq - self.acc_ms) * kw;
+        // Variance of the differenced white velocity noise σ_v after the filter:
+        // 2 σ_v² k² / ((2 − k) dt²) per component.
+        let sv = cfg.vision_velocity_noise;
+        let floor = two * sv * sv * k * k / ((two - k) * dt * dt);
+        let thr = snr * snr * floor;
+        let on = |ms: T, comps: T| if ms > thr * comps { one } else { T::zero() };
+        (on(self.acc_ms.x, two), on(self.acc_ms.y, one))
     }
 
     /// Empties the row filters: the next sample starts them again.
