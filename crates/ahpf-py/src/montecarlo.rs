@@ -37,6 +37,7 @@ struct McSettings {
     duration_s: f64,
     substeps: Option<usize>,
     bars: BarsSpec,
+    controller_knows_latency: bool,
 }
 
 impl Default for McSettings {
@@ -50,6 +51,7 @@ impl Default for McSettings {
             duration_s: o.duration_s,
             substeps: None,
             bars: BarsSpec::Name(o.bars.name),
+            controller_knows_latency: o.controller_knows_latency,
         }
     }
 }
@@ -96,6 +98,7 @@ impl McSettings {
             duration_s: self.duration_s,
             substeps: self.substeps.unwrap_or(d.substeps),
             bars,
+            controller_knows_latency: self.controller_knows_latency,
         };
         self.ranges
             .validate()

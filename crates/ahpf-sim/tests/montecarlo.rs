@@ -135,3 +135,37 @@ fn bad_options_and_ranges_are_typed_errors_and_nothing_runs() {
     // Draws themselves need no run.
     assert_eq!(Draw::of_sweep(&r, 1, 0).seed, draw_seed(1, 0));
 }
+
+/// Vision latency told to the controller is predicted over (`ConfigBuilder::vision_latency`):
+/// on the design plant with a camera 2 periods late, S1's tip lags 0.25 mm per period
+/// without it (the first 200-draw sweep: 0.26 / 0.51 / 0.76 mm at 1 / 2 / 3 periods, against
+/// the 0.2 mm bar) and meets the bar with it. The default law without its tare maneuver: with
+/// 2 periods of latency the tare itself faults out (`WrenchTooLarge`, told or not; open).
+#[test]
+fn known_vision_latency_is_predicted_over_so_a_delayed_camera_does_not_lag() {
+    let run = |knows: bool| {
+        let mut o = ahpf_sim::RunOptions::new(ScenarioId::S1, Scheme::Ahpf).expect("options");
+        o.sensors.vision_latency_steps = 2;
+        let no_tare = ahpf_core::estimators::RlsConfig {
+            tare: None,
+            ..*o.config.rls()
+        };
+        let latency_s = if knows { 2.0 * o.plant.dt_s } else { 0.0 };
+        o.config = ahpf_core::ConfigBuilder { config: o.config }
+            .rls(no_tare)
+            .vision_latency(latency_s)
+            .build()
+            .expect("config");
+        let r = ahpf_sim::Simulation::new(o)
+            .expect("sim")
+            .run(None)
+            .expect("run");
+        assert!(r.fault.is_none(), "{:?}", r.fault);
+        r.metrics.tip_rms_mm.expect("tip")
+    };
+    let told = run(true);
+    let blind = run(false);
+    eprintln!("S1 tip RMS with a 2-period camera: blind {blind} mm, told {told} mm");
+    assert!(blind > 0.2, "{blind}");
+    assert!(told <= 0.2 && told < 0.5 * blind, "{told} vs {blind}");
+}

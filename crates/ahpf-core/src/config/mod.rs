@@ -40,6 +40,7 @@ pub struct Config<T: RealField + Copy> {
     pub(crate) sliding: Sliding,
     pub(crate) rls: RlsConfig<T>,
     pub(crate) vision_filter_tau_s: Option<T>,
+    pub(crate) vision_latency_s: T,
     pub(crate) internal: InternalControl<T>,
     pub(crate) position_error: PositionError,
     pub(crate) detection: ContactDetection<T>,
@@ -99,6 +100,10 @@ impl<T: RealField + Copy> Config<T> {
     pub fn vision_filter_tau_s(&self) -> Option<T> {
         self.vision_filter_tau_s
     }
+    /// The vision latency the poses are predicted over, s (0: none).
+    pub fn vision_latency_s(&self) -> T {
+        self.vision_latency_s
+    }
     /// Which internal directions are controlled.
     pub fn internal(&self) -> InternalControl<T> {
         self.internal
@@ -122,6 +127,10 @@ impl<T: RealField + Copy> Config<T> {
             || self.object_frame == ObjectFrame::Identified
     }
 }
+
+/// The largest vision latency a configuration accepts, s: beyond it a first-order prediction
+/// is no longer a small correction at these speeds.
+pub const MAX_VISION_LATENCY_S: f64 = 0.05;
 
 /// Builds and validates a [`Config`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -227,6 +236,13 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
     /// Sets the vision pose filter time constant, s (`None`: raw poses; typical 0.02).
     pub fn vision_filter(mut self, tau_s: Option<T>) -> Self {
         self.config.vision_filter_tau_s = tau_s;
+        self
+    }
+    /// Sets the camera's known latency, s: each vision pose is predicted over it with its
+    /// twist ([`crate::estimators::latency`]). Default 0 (the paper's instantaneous vision);
+    /// typical 0–3 ms (0–3 periods at 1 kHz); at most [`MAX_VISION_LATENCY_S`].
+    pub fn vision_latency(mut self, latency_s: T) -> Self {
+        self.config.vision_latency_s = latency_s;
         self
     }
     /// Sets the RLS settings.
@@ -393,6 +409,13 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
             && !(tau.is_finite() && tau > T::zero())
         {
             return Err(ConfigError::NotPositive("vision_filter_tau_s"));
+        }
+        let lat = cfg.vision_latency_s;
+        if !lat.is_finite() {
+            return Err(ConfigError::NonFinite("vision_latency_s"));
+        }
+        if !(lat >= T::zero() && lat <= T::from_subset(&MAX_VISION_LATENCY_S)) {
+            return Err(ConfigError::OutOfRange("vision_latency_s"));
         }
         cfg.rls.validate()?;
         let b = &cfg.bounds;

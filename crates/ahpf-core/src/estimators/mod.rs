@@ -4,6 +4,7 @@
 
 pub mod com;
 pub mod contact;
+pub mod latency;
 pub mod rls;
 pub mod vision;
 

@@ -175,6 +175,14 @@ impl<T: RealField + Copy> Controller<T> {
         if !finite(lambda_id) {
             return Err(StepError::NonFinite(crate::error::Input::Reference));
         }
+        // The camera's known latency: its poses predicted over it (`estimators::latency`).
+        let ahead;
+        let m_raw = if self.config.vision_latency_s > T::zero() {
+            ahead = crate::estimators::latency::predicted(m_raw, self.config.vision_latency_s);
+            &ahead
+        } else {
+            m_raw
+        };
         // Vision pose filter (see `estimators::vision`); everything below reads the filtered
         // poses.
         let (vision_next, m) = match self.config.vision_filter_tau_s {

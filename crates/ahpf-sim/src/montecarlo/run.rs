@@ -29,10 +29,14 @@ pub struct SweepOptions {
     /// Run length, s (default the scenario's 10 s). The metric window is `[5, 10]` s, so it
     /// must exceed 5 s; shorter runs than 10 s judge a shorter window (tests use 6 s).
     pub duration_s: f64,
-    /// Physics substeps per control period (default: the plant's, 1).
+    /// Physics substeps per control period (default: the plant's, 2).
     pub substeps: usize,
     /// The bars each run is judged against (default: issue 3's).
     pub bars: Bars,
+    /// Whether the controller is told the drawn vision latency
+    /// ([`ahpf_core::ConfigBuilder::vision_latency`]; default `true`, as a deployed controller
+    /// knows its camera's; `false` measures what the prediction buys).
+    pub controller_knows_latency: bool,
 }
 
 impl Default for SweepOptions {
@@ -44,6 +48,7 @@ impl Default for SweepOptions {
             duration_s: 10.0,
             substeps: PlantConfig::default().substeps,
             bars: Bars::issue3(),
+            controller_knows_latency: true,
         }
     }
 }
@@ -196,6 +201,15 @@ fn try_run(
     o.plant.substeps = opts.substeps;
     o.sensors = draw.sensors();
     o.scenario.duration_s = opts.duration_s;
+    if opts.controller_knows_latency {
+        // The controller is told its camera's latency (a fixed, calibrated dead time), as
+        // a deployed one would be.
+        let latency_s = o.sensors.vision_latency_steps as f64 * o.plant.dt_s;
+        o.config = ahpf_core::ConfigBuilder { config: o.config }
+            .vision_latency(latency_s)
+            .build()
+            .map_err(RunError::Config)?;
+    }
     let mut sim = Simulation::new(o)?;
     let mut r = sim.run_to_end(None)?;
     r.metrics.wall_s = None;
