@@ -43,7 +43,7 @@ mod tests {
         let m = Measurement {
             q: Vector6::zeros(),
             qd: Vector6::zeros(),
-            x_e: [Vector3::new(1.0f64, 2.0, 0.1), Vector3::new(0.0, 0.0, 3.14)],
+            x_e: [Vector3::new(1.0f64, 2.0, 0.1), Vector3::new(0.0, 0.0, 3.135)],
             xd_e: [Vector3::new(0.5, -1.0, 2.0), Vector3::new(0.0, 0.0, 10.0)],
             x_t: Vector3::new(0.3, 0.4, 0.0),
             xd_t: Vector3::new(0.25, 0.0, 0.0),
@@ -52,8 +52,8 @@ mod tests {
         let p = predicted(&m, 0.003);
         assert!((p.x_e[0] - Vector3::new(1.0015, 1.997, 0.106)).amax() < 1e-15);
         assert!((p.x_t.x - 0.30075).abs() < 1e-15);
-        // 3.14 + 0.03 passes π: wrapped.
-        assert!((p.x_e[1].z - (3.17 - 2.0 * core::f64::consts::PI)).abs() < 1e-12);
+        // 3.135 + 0.03 passes π: wrapped.
+        assert!((p.x_e[1].z - (3.165 - 2.0 * core::f64::consts::PI)).abs() < 1e-12);
         assert_eq!(
             (p.q, p.qd, p.xd_e, p.xd_t, p.f_e),
             (m.q, m.qd, m.xd_e, m.xd_t, m.f_e)
