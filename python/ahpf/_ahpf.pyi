@@ -59,6 +59,8 @@ class _SimulationOptions(_ControllerOptions, _ScenarioOptions, total=False):
     retraction: Optional[_ArrayLike]
 
 __all__ = [
+    "CHANNELS",
+    "HAS_LIVE",
     "Controller",
     "DEFAULTS",
     "ESTIMATE_KEYS",

@@ -88,7 +88,9 @@ def test_success_rates_and_coverage_count_the_runs():
     assert cov["mass"][0] == sum(bool(r["mass_in_2sigma"]) for r in rows)
     pct = res.percentiles("S2", "ahpf")["contact_force_rms_n"]
     assert pct[0] <= pct[1] <= pct[2] <= pct[3]
-    assert pct[3] == max(r["contact_force_rms_n"] for r in rows)
+    # Over the runs that have the metric (a run that faulted out has none).
+    assert pct[3] == max(r["contact_force_rms_n"] for r in rows
+                         if r["contact_force_rms_n"] is not None)
 
 
 def test_bad_options_are_value_errors_naming_the_option():

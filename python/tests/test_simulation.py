@@ -196,7 +196,11 @@ def test_blend_options_shape_the_desired_start(base_run):
     assert np.allclose(short.x_td[k], raw.x_td[min(k, len(raw) - 1)]) or len(raw) <= k
     # The raw step starts at the offset trajectory; the blended one at the initial tip pose.
     assert not np.allclose(raw.x_td[0], base_run.x_td[0])
-    assert np.allclose(base_run.x_td[0], base_run.x_t[0], atol=1e-9)
+    # At the tip's start pose: exactly under the paper's law; the default law's tare maneuver
+    # (before t = 0) ends at rest within a fraction of a millimetre of it.
+    paper = ahpf.Simulation(**_BASE, gains="paper").run()
+    assert np.allclose(paper.x_td[0], paper.x_t[0], atol=1e-9)
+    assert np.allclose(base_run.x_td[0], base_run.x_t[0], atol=5e-4)
     assert short.info["scenario"]["offset_start"] != base_run.info["scenario"]["offset_start"]
 
 
@@ -237,10 +241,15 @@ def test_a_controller_fault_ends_the_run_cleanly():
     with pytest.raises(ahpf.StepError, match="dt") as ei:
         s.step()
     assert ei.value.argument == "dt"
-    tr = ahpf.Simulation("S1", limits={"dt_max_s": 5e-4}, duration_s=0.1).run()
+    tr = ahpf.Simulation("S1", gains="paper", limits={"dt_max_s": 5e-4}, duration_s=0.1).run()
     assert len(tr) == 0 and tr.fault is not None
     t, msg = tr.fault
     assert t == 0.0 and "dt" in msg
+    # The default law faults in the first period of its tare maneuver, before t = 0.
+    d = ahpf.Simulation("S1", limits={"dt_max_s": 5e-4}, duration_s=0.1)
+    tare_s = d.info["options"]["controller_config"]["rls"]["tare"]["duration_s"]
+    tr = d.run()
+    assert len(tr) == 0 and tr.fault is not None and tr.fault[0] == pytest.approx(-tare_s)
 
 
 @pytest.mark.parametrize(
