@@ -169,3 +169,27 @@ fn known_vision_latency_is_predicted_over_so_a_delayed_camera_does_not_lag() {
     assert!(blind > 0.2, "{blind}");
     assert!(told <= 0.2 && told < 0.5 * blind, "{told} vs {blind}");
 }
+
+/// Regression: the default law's tare maneuver (12 mm at 5.3/6.1 Hz, as first landed) drove
+/// the wrist wrenches past their 500 N limit with 2 or 3 periods of vision latency, on the
+/// design plant (`WrenchTooLarge` 1–4 s into the tare, told the latency or not). The 9 mm
+/// maneuver runs through, and with the latency told the S1 tip stays within its 0.2 mm bar.
+#[test]
+fn the_tare_maneuver_survives_a_camera_up_to_three_periods_late() {
+    for steps in 1..=3usize {
+        let mut o = ahpf_sim::RunOptions::new(ScenarioId::S1, Scheme::Ahpf).expect("options");
+        o.sensors.vision_latency_steps = steps;
+        o.config = ahpf_core::ConfigBuilder { config: o.config }
+            .vision_latency(steps as f64 * o.plant.dt_s)
+            .build()
+            .expect("config");
+        assert!(o.config.rls().tare.is_some(), "the default law tares");
+        let r = ahpf_sim::Simulation::new(o)
+            .expect("sim")
+            .run(None)
+            .expect("run");
+        assert!(r.fault.is_none(), "latency {steps}: {:?}", r.fault);
+        let tip = r.metrics.tip_rms_mm.expect("tip");
+        assert!(tip <= 0.2, "latency {steps}: tip {tip} mm");
+    }
+}

@@ -43,7 +43,10 @@ mod tests {
         let m = Measurement {
             q: Vector6::zeros(),
             qd: Vector6::zeros(),
-            x_e: [Vector3::new(1.0f64, 2.0, 0.1), Vector3::new(0.0, 0.0, 3.135)],
+            x_e: [
+                Vector3::new(1.0f64, 2.0, 0.1),
+                Vector3::new(0.0, 0.0, 3.135),
+            ],
             xd_e: [Vector3::new(0.5, -1.0, 2.0), Vector3::new(0.0, 0.0, 10.0)],
             x_t: Vector3::new(0.3, 0.4, 0.0),
             xd_t: Vector3::new(0.25, 0.0, 0.0),

@@ -28,21 +28,22 @@ use crate::error::ConfigError;
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct TarePlan<T> {
-    /// Length of the maneuver, s (typical 6).
+    /// Length of the maneuver, s (typical 10).
     pub duration_s: T,
     /// Length of the envelope's rise and of its fall, s (typical 0.5; at most half the
     /// duration). The envelope is the quintic smoothstep, so the reference's acceleration is
     /// continuous.
     pub ramp_s: T,
-    /// Amplitude of the horizontal oscillation, m (typical 0.012).
+    /// Amplitude of the horizontal oscillation, m (typical 0.009; 0.012 faulted out on the
+    /// wrist-wrench limit with 2 periods of vision latency).
     pub x_m: T,
     /// Its frequency, Hz (typical 5.3).
     pub x_hz: T,
-    /// Amplitude of the vertical oscillation, m (typical 0.012).
+    /// Amplitude of the vertical oscillation, m (typical 0.009).
     pub y_m: T,
     /// Its frequency, Hz (typical 6.1).
     pub y_hz: T,
-    /// Amplitude of the heading oscillation, rad (typical 0.02).
+    /// Amplitude of the heading oscillation, rad (typical 0.015).
     pub heading_rad: T,
     /// Its frequency, Hz (typical 2.3).
     pub heading_hz: T,
@@ -64,13 +65,13 @@ impl<T: RealField + Copy> TarePlan<T> {
     pub fn standard() -> Self {
         let c = |v: f64| T::from_subset(&v);
         Self {
-            duration_s: c(6.0),
+            duration_s: c(10.0),
             ramp_s: c(0.5),
-            x_m: c(0.012),
+            x_m: c(0.009),
             x_hz: c(5.3),
-            y_m: c(0.012),
+            y_m: c(0.009),
             y_hz: c(6.1),
-            heading_rad: c(0.02),
+            heading_rad: c(0.015),
             heading_hz: c(2.3),
         }
     }
