@@ -2,7 +2,8 @@
 //!
 //! Inputs come from a recorded S2 window, in contact, every estimator running: the closed
 //! loop of the controller with the rigid-body plant of `crates/ahpf-testbed/src/plant.rs` (the same
-//! plant the firmware carries; no rapier; `Gains::tuned()`, the simulator's default preset),
+//! plant the firmware carries; no rapier; `Preset::Tuned` for `ahpf_step`/`chpf_step` and the
+//! pieces, `Preset::Paper` and `Preset::FullWrench` (the simulator's default law) as named),
 //! 3 s into S2, then 1000 cycles. Each bench iteration takes the next sample of the window,
 //! so the finite-difference terms and the estimators see a realistic, moving sequence; the
 //! step benches restart from the state saved at 3 s when the window wraps (a state copy every
@@ -16,14 +17,14 @@ use ahpf_testbed::plant;
 
 use std::hint::black_box;
 
+use ahpf_core::config::Preset;
 use ahpf_core::estimators::contact_force_estimate;
 use ahpf_core::estimators::rls::RlsSample;
 use ahpf_core::grasp::GraspGeometry;
 use ahpf_core::pinv::damped_pinv3;
 use ahpf_core::regressors::{arm_dynamics_regressor, object_regressor};
 use ahpf_core::{
-    ConfigBuilder, Controller, Diagnostics, GRAVITY_M_PER_S2, Gains, Measurement, Reference,
-    Scheme, State,
+    ConfigBuilder, Controller, Diagnostics, GRAVITY_M_PER_S2, Measurement, Reference, Scheme, State,
 };
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::{RealField, Vector2, Vector3};
@@ -44,11 +45,10 @@ struct Fixture<T: RealField + Copy> {
     dt: T,
 }
 
-fn fixture<T: RealField + Copy>(scheme: Scheme) -> Fixture<T> {
-    let cfg = ConfigBuilder::<T>::paper(scheme)
-        .gains(Gains::tuned())
+fn fixture<T: RealField + Copy>(scheme: Scheme, preset: Preset) -> Fixture<T> {
+    let cfg = ConfigBuilder::<T>::preset(preset, scheme)
         .build()
-        .expect("paper configuration is valid");
+        .expect("preset configuration is valid");
     let ctrl = Controller::new(cfg);
     let mut state = ctrl.initial_state();
     let mut plant = plant::Plant::s2_in_contact(plant::LAMBDA_TD / plant::K_T, plant::LAMBDA_ID)
@@ -86,8 +86,14 @@ fn fixture<T: RealField + Copy>(scheme: Scheme) -> Fixture<T> {
 }
 
 /// One full control step per iteration, walking the window.
-fn bench_step<T: RealField + Copy>(c: &mut Criterion, group: &str, id: &str, scheme: Scheme) {
-    let f = fixture::<T>(scheme);
+fn bench_step<T: RealField + Copy>(
+    c: &mut Criterion,
+    group: &str,
+    id: &str,
+    scheme: Scheme,
+    preset: Preset,
+) {
+    let f = fixture::<T>(scheme, preset);
     let mut g = c.benchmark_group(group);
     let mut state = f.state;
     let mut k = 0usize;
@@ -118,9 +124,26 @@ fn f64_bench<R>(c: &mut Criterion, group: &str, mut f: impl FnMut() -> R) {
 }
 
 fn steps(c: &mut Criterion) {
-    bench_step::<f64>(c, "ahpf_step", "f64", Scheme::Ahpf);
-    bench_step::<f32>(c, "ahpf_step", "f32", Scheme::Ahpf);
-    bench_step::<f64>(c, "chpf_step", "f64", Scheme::Chpf);
+    bench_step::<f64>(c, "ahpf_step", "f64", Scheme::Ahpf, Preset::Tuned);
+    bench_step::<f32>(c, "ahpf_step", "f32", Scheme::Ahpf, Preset::Tuned);
+    bench_step::<f64>(c, "chpf_step", "f64", Scheme::Chpf, Preset::Tuned);
+    // The paper's law as published, and the simulator's default law.
+    bench_step::<f64>(c, "ahpf_step_paper", "f64", Scheme::Ahpf, Preset::Paper);
+    bench_step::<f32>(c, "ahpf_step_paper", "f32", Scheme::Ahpf, Preset::Paper);
+    bench_step::<f64>(
+        c,
+        "ahpf_step_full_wrench",
+        "f64",
+        Scheme::Ahpf,
+        Preset::FullWrench,
+    );
+    bench_step::<f32>(
+        c,
+        "ahpf_step_full_wrench",
+        "f32",
+        Scheme::Ahpf,
+        Preset::FullWrench,
+    );
 }
 
 /// Geometry of a window sample as the step builds it (COM from the eq. 19 state).
@@ -132,7 +155,7 @@ fn geometry(m: &Measurement<f64>, s: &State<f64>) -> GraspGeometry<f64> {
 }
 
 fn pieces(c: &mut Criterion) {
-    let f = fixture::<f64>(Scheme::Ahpf);
+    let f = fixture::<f64>(Scheme::Ahpf, Preset::Tuned);
     let cfg = *f.ctrl.config();
     let arm = *cfg.arm();
     let gains = *cfg.gains();

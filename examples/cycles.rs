@@ -2,11 +2,11 @@
 //! instruction counting (`scripts/callgrind.sh`) and quick timing.
 //!
 //! ```text
-//! cargo run --release --example cycles -- <N> [f64|f32] [ahpf|chpf] [tuned|paper|consistent]
+//! cargo run --release --example cycles -- <N> [f64|f32] [ahpf|chpf] [tuned|paper|consistent|full-wrench]
 //! ```
 //!
-//! The gain preset defaults to `tuned` (the simulator's default); `consistent` also switches
-//! to `Sliding::ChainProjected`, as the simulator's `GainSet::Consistent` does.
+//! The preset (gains and law options, [`ahpf_core::config::Preset`], built by
+//! `ConfigBuilder::preset`) defaults to `tuned`; `full-wrench` is the simulator's default law.
 //!
 //! Setup, identical for every `N`: the S2 closed loop (the rigid-body plant of
 //! `crates/ahpf-testbed/src/plant.rs`, tip in contact, every estimator running) is run with the chosen
@@ -20,8 +20,8 @@ use ahpf_testbed::plant;
 use std::hint::black_box;
 use std::time::Instant;
 
-use ahpf_core::config::Sliding;
-use ahpf_core::{ConfigBuilder, Controller, Gains, Measurement, Reference, Scheme, State};
+use ahpf_core::config::Preset;
+use ahpf_core::{ConfigBuilder, Controller, Measurement, Reference, Scheme, State};
 use nalgebra::RealField;
 
 /// Cycles before the window: 3 s into S2 (in contact, sliding, estimators adapting).
@@ -37,16 +37,13 @@ struct Fixture<T: RealField + Copy> {
 }
 
 fn fixture<T: RealField + Copy>(scheme: Scheme, preset: &str) -> Fixture<T> {
-    let b = ConfigBuilder::<T>::paper(scheme);
-    let b = match preset {
-        "tuned" => b.gains(Gains::tuned()),
-        "paper" => b.gains(Gains::paper()),
-        "consistent" => b
-            .gains(Gains::consistent())
-            .sliding(Sliding::ChainProjected),
-        p => panic!("unknown gain preset {p} (tuned|paper|consistent)"),
-    };
-    let cfg = b.build().expect("paper configuration is valid");
+    let p = Preset::ALL
+        .into_iter()
+        .find(|p| p.name() == preset)
+        .unwrap_or_else(|| panic!("unknown preset {preset} (tuned|paper|consistent|full-wrench)"));
+    let cfg = ConfigBuilder::<T>::preset(p, scheme)
+        .build()
+        .expect("preset configuration is valid");
     let ctrl = Controller::new(cfg);
     let mut state = ctrl.initial_state();
     let mut plant = plant::Plant::s2_in_contact(plant::LAMBDA_TD / plant::K_T, plant::LAMBDA_ID)

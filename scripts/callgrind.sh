@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Instruction count of one AHPF control cycle, deterministic, from valgrind's callgrind.
 #
-#   scripts/callgrind.sh [N] [tuned|paper|consistent]     (default N = 1000, tuned)
+#   scripts/callgrind.sh [N] [tuned|paper|consistent|full-wrench]     (default N = 1000, tuned)
 #
 # Builds `examples/cycles.rs` in release (debug line tables on), runs it under callgrind
 # with N and with 0 cycles (same setup: a recorded S2 contact window, see the example's doc)
