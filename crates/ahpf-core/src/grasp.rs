@@ -21,6 +21,11 @@ pub fn cross2<T: RealField + Copy>(a: &Vector2<T>, b: &Vector2<T>) -> T {
 /// Wraps an angle to `(−π, π]`, rad.
 #[inline]
 pub fn wrap_angle<T: RealField + Copy>(a: T) -> T {
+    // Already in (−π, π]: `a % 2π` would return `a` exactly and neither branch below fires;
+    // skip the `fmod` (a software routine on an MCU, ~110 instructions on a Cortex-M4F).
+    if a > -T::pi() && a <= T::pi() {
+        return a;
+    }
     let two_pi = T::two_pi();
     let mut x = a % two_pi;
     if x > T::pi() {
@@ -34,7 +39,7 @@ pub fn wrap_angle<T: RealField + Copy>(a: T) -> T {
 /// Rotation matrix `R(θ)` of the plane.
 #[inline]
 pub fn rot2<T: RealField + Copy>(theta: T) -> nalgebra::Matrix2<T> {
-    let (s, c) = theta.sin_cos();
+    let (s, c) = crate::trig::sin_cos(theta);
     nalgebra::Matrix2::new(c, -s, s, c)
 }
 

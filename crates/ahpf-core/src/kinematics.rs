@@ -9,6 +9,8 @@
 
 use nalgebra::{Matrix3, RealField, Vector2, Vector3, Vector6};
 
+use crate::trig::sin_cos;
+
 /// Base of one arm: where joint 1 sits and how the arm's frame is turned (`ahpf-planar.md` §1).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ArmBase<T: RealField + Copy> {
@@ -36,9 +38,9 @@ pub(crate) fn link_trig<T: RealField + Copy>(beta: T, q: &Vector3<T>) -> LinkTri
 /// `(C_j, S_j)` of given absolute link angles `φ`.
 #[inline]
 fn trig_of_angles<T: RealField + Copy>(phi: &Vector3<T>) -> LinkTrig<T> {
-    let (s1, c1) = phi.x.sin_cos();
-    let (s2, c2) = phi.y.sin_cos();
-    let (s3, c3) = phi.z.sin_cos();
+    let (s1, c1) = sin_cos(phi.x);
+    let (s2, c2) = sin_cos(phi.y);
+    let (s3, c3) = sin_cos(phi.z);
     LinkTrig {
         c: [c1, c2, c3],
         s: [s1, s2, s3],

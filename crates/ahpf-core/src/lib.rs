@@ -23,6 +23,7 @@ pub mod law;
 pub mod pinv;
 pub mod regressors;
 pub mod surface;
+pub mod trig;
 pub mod types;
 
 pub use config::{Config, ConfigBuilder, Gains, Scheme};

@@ -129,7 +129,7 @@ pub fn rt_jt<T: RealField + Copy>(mode: &RtMode<T>, n3: &Vector3<T>, e: &Vector3
                 .atan()
                 .max(-max_angle_rad)
                 .min(max_angle_rad);
-            let (s, co) = phi.sin_cos();
+            let (s, co) = crate::trig::sin_cos(phi);
             n3 * co + e_perp * (s / ne)
         }
     }

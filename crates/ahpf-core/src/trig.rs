@@ -1,0 +1,159 @@
+//! `sin_cos` for the control cycle: the scalar type's own for `f64`, a single-precision-only
+//! routine for `f32`.
+//!
+//! Why: `libm`'s `sincosf` (what `f32::sin_cos` is in a `no_std` build) evaluates its
+//! polynomials in `f64`, which a single-precision FPU such as the Cortex-M4F's runs in
+//! software, about 2 150 instructions a call (`mcu/README.md`). The `f32` routine here never
+//! leaves `f32`: Cody–Waite reduction by π/4 in three parts (Cephes' `DP1..DP3`, the products
+//! with the octant index exact for `|x| ≤` [`F32_FAST_MAX_RAD`]) and Cephes' `sinf`/`cosf`
+//! minimax polynomials on `[−π/4, π/4]`. Its error against the `f64` sine and cosine is below
+//! [`F32_MAX_ABS_ERROR`] for every `|x| ≤ F32_FAST_MAX_RAD` (tested on a dense sweep and random
+//! arguments); the result of a small argument is exact to rounding (`sin x = x` for `|x| <
+//! 2⁻¹²`). Outside that range, and for non-finite input, it falls back to `f32::sin_cos`.
+//! Link angles and headings of this robot stay within a few π.
+//!
+//! For `f64` (and any other `RealField`) this is `T::sin_cos`, bit for bit.
+
+use core::any::Any;
+
+use nalgebra::RealField;
+
+/// Largest `|x|` (rad) the `f32` routine reduces itself; beyond it `f32::sin_cos` is used.
+pub const F32_FAST_MAX_RAD: f32 = 512.0;
+
+/// Bound on the absolute error of the `f32` routine against the exact sine and cosine (of the
+/// `f32` argument), for `|x| ≤` [`F32_FAST_MAX_RAD`]: one unit in the last place at 1 (the
+/// sweep's worst is 7.6e-8, 0.64 ulp).
+pub const F32_MAX_ABS_ERROR: f64 = 1.2e-7;
+
+/// `(sin x, cos x)`: [`sin_cos_f32`] when `T` is `f32`, else `T::sin_cos`.
+#[inline]
+pub fn sin_cos<T: RealField + Copy>(x: T) -> (T, T) {
+    // `T: 'static` (nalgebra's `Scalar`), so this is a type test the compiler folds away.
+    if let Some(xf) = (&x as &dyn Any).downcast_ref::<f32>() {
+        let sc = sin_cos_f32(*xf);
+        if let Some(out) = (&sc as &dyn Any).downcast_ref::<(T, T)>() {
+            return *out;
+        }
+    }
+    x.sin_cos()
+}
+
+/// `(sin x, cos x)` in single precision only (see the module documentation).
+// The constants are Cephes' published decimals; the compiler rounds them to f32.
+#[allow(clippy::excessive_precision)]
+#[inline]
+pub fn sin_cos_f32(x: f32) -> (f32, f32) {
+    let ax = x.abs();
+    if !(ax <= F32_FAST_MAX_RAD) {
+        return nalgebra::ComplexField::sin_cos(x);
+    }
+    // π/4 = DP1 + DP2 + DP3; DP1 has 8 significant bits, so j·DP1 is exact for j < 2¹⁶.
+    const DP1: f32 = 0.785_156_25;
+    const DP2: f32 = 2.418_756_484_985_351_562_5e-4;
+    const DP3: f32 = 3.774_894_977_445_941_08e-8;
+    const FOUR_OVER_PI: f32 = 1.273_239_544_735_162_7;
+    // Octant index rounded up to even: r = |x| − jπ/4 ∈ [−π/4, π/4].
+    let j = ((ax * FOUR_OVER_PI) as u32 + 1) & !1;
+    let y = j as f32;
+    let r = ((ax - y * DP1) - y * DP2) - y * DP3;
+    let z = r * r;
+    let sp = ((-1.951_529_589_1e-4 * z + 8.332_160_873_6e-3) * z - 1.666_665_461_1e-1) * z * r + r;
+    let cp = ((2.443_315_711_809_948e-5 * z - 1.388_731_625_493_765e-3) * z
+        + 4.166_664_568_298_827e-2)
+        * z
+        * z
+        - 0.5 * z
+        + 1.0;
+    let (s, c) = match (j >> 1) & 3 {
+        0 => (sp, cp),
+        1 => (cp, -sp),
+        2 => (-sp, -cp),
+        _ => (-cp, sp),
+    };
+    (if x < 0.0 { -s } else { s }, c)
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use proptest::prelude::*;
+
+    fn err(x: f32) -> (f64, f64) {
+        let (s, c) = sin_cos_f32(x);
+        let (se, ce) = (x as f64).sin_cos();
+        ((s as f64 - se).abs(), (c as f64 - ce).abs())
+    }
+
+    #[test]
+    fn f32_routine_within_bound_on_a_dense_sweep() {
+        let n = 2_000_000;
+        let mut worst = 0.0f64;
+        for i in 0..=n {
+            let x = -F32_FAST_MAX_RAD + 2.0 * F32_FAST_MAX_RAD * (i as f32 / n as f32);
+            let (es, ec) = err(x);
+            worst = worst.max(es).max(ec);
+        }
+        assert!(worst <= F32_MAX_ABS_ERROR, "worst {worst:e}");
+        // Not trivially loose: the routine is f32, so it is off by about an ulp somewhere.
+        assert!(worst > 1e-9, "worst {worst:e}");
+    }
+
+    #[test]
+    fn f32_routine_matches_libm_sincosf_closely_near_the_robot_angles() {
+        // Within 2 ulp of libm's correctly rounded sincosf over ±4π (the angles in use).
+        let n = 200_000;
+        for i in 0..=n {
+            let x =
+                -4.0 * core::f32::consts::PI + 8.0 * core::f32::consts::PI * (i as f32 / n as f32);
+            let (s, c) = sin_cos_f32(x);
+            let (sl, cl) = x.sin_cos();
+            assert!(
+                (s - sl).abs() <= 2.0 * f32::EPSILON * sl.abs().max(0.25),
+                "sin {x}"
+            );
+            assert!(
+                (c - cl).abs() <= 2.0 * f32::EPSILON * cl.abs().max(0.25),
+                "cos {x}"
+            );
+        }
+    }
+
+    #[test]
+    fn small_arguments_and_edges() {
+        assert_eq!(sin_cos_f32(0.0), (0.0, 1.0));
+        let t = 1e-5f32;
+        assert_eq!(sin_cos_f32(t).0, t);
+        assert_eq!(sin_cos_f32(-t).0, -t);
+        assert!(sin_cos_f32(f32::NAN).0.is_nan());
+        assert!(sin_cos_f32(f32::INFINITY).1.is_nan());
+        // Beyond the fast range: libm's own.
+        assert_eq!(
+            sin_cos_f32(1.0e4),
+            nalgebra::ComplexField::sin_cos(1.0e4f32)
+        );
+    }
+
+    #[test]
+    fn generic_dispatch() {
+        let x = 0.731_f64;
+        assert_eq!(sin_cos(x), x.sin_cos());
+        let xf = 0.731_f32;
+        assert_eq!(sin_cos(xf), sin_cos_f32(xf));
+    }
+
+    proptest! {
+        #[test]
+        fn f32_routine_within_bound_random(x in -F32_FAST_MAX_RAD..=F32_FAST_MAX_RAD) {
+            let (es, ec) = err(x);
+            prop_assert!(es <= F32_MAX_ABS_ERROR && ec <= F32_MAX_ABS_ERROR, "{x}: {es:e} {ec:e}");
+        }
+
+        #[test]
+        fn pythagoras(x in -100.0f32..100.0) {
+            let (s, c) = sin_cos_f32(x);
+            prop_assert!(((s * s + c * c) - 1.0).abs() <= 4.0 * f32::EPSILON);
+        }
+    }
+}
