@@ -490,3 +490,74 @@ both!(
     1e-15,
     1e-7
 );
+
+// ------------------------------------------------- compact products vs the dense matrices
+
+mod compact {
+    use ahpf_core::regressors::{ArmRegressor, LambdaMap, ObjectRegressor};
+    use nalgebra::{SVector, Vector3, Vector6};
+    use proptest::prelude::*;
+
+    fn entries<const N: usize>() -> impl Strategy<Value = [f64; N]> {
+        prop::array::uniform(-1e3f64..1e3)
+    }
+    fn lambda() -> impl Strategy<Value = LambdaMap<f64>> {
+        (entries::<2>(), entries::<3>(), entries::<3>())
+            .prop_map(|(h, p1, p2)| LambdaMap { h, p: [p1, p2] })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        // The compact products skip only structurally zero terms and keep nalgebra's summation
+        // order, so they equal the dense products exactly (`==`: up to the sign of a zero).
+        #[test]
+        fn lambda_products_equal_dense(l in lambda(), th in entries::<7>(), s in entries::<6>()) {
+            let th = SVector::<f64, 7>::from(th);
+            let s = Vector6::from(s);
+            prop_assert_eq!(l.mul(&th), l.matrix() * th);
+            prop_assert_eq!(l.tr_mul(&s), l.matrix().transpose() * s);
+        }
+
+        #[test]
+        fn object_products_equal_dense(
+            m in lambda(), i in lambda(), th in entries::<14>(), s in entries::<6>()
+        ) {
+            let y = ObjectRegressor { mass: m, inertia: i };
+            let th = SVector::<f64, 14>::from(th);
+            let s = Vector6::from(s);
+            prop_assert_eq!(y.mul(&th), y.matrix() * th);
+            prop_assert_eq!(y.tr_mul(&s), y.matrix().transpose() * s);
+        }
+
+        #[test]
+        fn arm_products_equal_dense(
+            a in entries::<3>(), y4 in entries::<2>(), y5 in entries::<2>(), y6 in entries::<2>(),
+            g in entries::<3>(), th in entries::<9>(), s in entries::<3>()
+        ) {
+            let y = ArmRegressor { a, y4, y5, y6, g };
+            let th = SVector::<f64, 9>::from(th);
+            let s = Vector3::from(s);
+            prop_assert_eq!(y.mul(&th), y.matrix() * th);
+            prop_assert_eq!(y.tr_mul(&s), y.matrix().transpose() * s);
+        }
+    }
+
+    /// The test above can fail: a product in another summation order differs in the last bits
+    /// for some inputs.
+    #[test]
+    fn reassociation_would_be_caught() {
+        let mut runner = proptest::test_runner::TestRunner::deterministic();
+        let found = (0..2000).any(|_| {
+            let l = lambda().new_tree(&mut runner).map(|t| t.current());
+            let s = entries::<6>().new_tree(&mut runner).map(|t| t.current());
+            let (Ok(l), Ok(s)) = (l, s) else { return false };
+            let s = Vector6::from(s);
+            let [h1, h2] = l.h;
+            let reassoc = h1 * (s[0] + s[1] + s[2]) + h2 * (s[3] + s[4] + s[5]);
+            reassoc != l.tr_mul(&s)[0]
+        });
+        assert!(found);
+    }
+    use proptest::strategy::ValueTree;
+}

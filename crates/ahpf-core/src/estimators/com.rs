@@ -14,7 +14,7 @@
 //! rotated vectors `g_i = R f̂_i` decays at rate ν, their spread converges at rate φ + ν,
 //! to `f̂_i = φ/(φ+ν) Rᵀ(x_i − centroid)`.
 
-use nalgebra::{RealField, Vector2};
+use nalgebra::{Matrix2, RealField, Vector2};
 
 use crate::grasp::rot2;
 
@@ -43,7 +43,11 @@ impl<T: RealField + Copy> ComEstimator<T> {
     /// COM estimate `x̂_o` (eq. 19, last line) for the points `x` (grasp 1, grasp 2, tip;
     /// world, m) and object angle `theta_o` (rad).
     pub fn com(&self, x: &[Vector2<T>; 3], theta_o: T) -> Vector2<T> {
-        let r = rot2(theta_o);
+        self.com_rotated(x, &rot2(theta_o))
+    }
+
+    /// [`Self::com`] with the object's rotation `R(θ_o)` given (computed once per step).
+    pub fn com_rotated(&self, x: &[Vector2<T>; 3], r: &Matrix2<T>) -> Vector2<T> {
         let third = T::one() / T::from_subset(&3.0);
         let mut acc = Vector2::zeros();
         for (xi, fi) in x.iter().zip(self.f_hat.iter()) {
@@ -66,7 +70,17 @@ impl<T: RealField + Copy> ComEstimator<T> {
 
     /// The state after one step, without mutating `self`.
     pub fn updated(&self, gains: &ComGains<T>, x: &[Vector2<T>; 3], theta_o: T, dt: T) -> Self {
-        let r = rot2(theta_o);
+        self.updated_rotated(gains, x, &rot2(theta_o), dt)
+    }
+
+    /// [`Self::updated`] with the object's rotation `R(θ_o)` given (computed once per step).
+    pub fn updated_rotated(
+        &self,
+        gains: &ComGains<T>,
+        x: &[Vector2<T>; 3],
+        r: &Matrix2<T>,
+        dt: T,
+    ) -> Self {
         let third = T::one() / T::from_subset(&3.0);
         let centroid = (x[0] + x[1] + x[2]) * third;
         let g = self.f_hat.map(|f| r * f);

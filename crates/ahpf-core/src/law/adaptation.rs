@@ -2,10 +2,10 @@
 //! its box bounds; which estimates the projection stopped is reported, so that "bounded" is
 //! never true merely by construction.
 
-use nalgebra::{Matrix3, RealField, SMatrix, SVector, Vector3, Vector6};
+use nalgebra::{Matrix3, RealField, SVector, Vector3, Vector6};
 
 use crate::config::{Bounds, InitialEstimates, ParamBounds};
-use crate::regressors::ARM_DYN_PARAMS;
+use crate::regressors::{ArmRegressor, LambdaMap, ObjectRegressor};
 
 use super::Estimates;
 
@@ -61,14 +61,14 @@ pub struct AdaptationInput<'a, T: RealField + Copy> {
     /// Sliding variable `s` as used in the torque, rad/s.
     pub s: &'a Vector6<T>,
     /// `Y_d` per arm.
-    pub y_d: &'a [SMatrix<T, 3, ARM_DYN_PARAMS>; 2],
+    pub y_d: &'a [ArmRegressor<T>; 2],
     /// `Y_Jod`.
-    pub y_jod: &'a SMatrix<T, 6, 14>,
+    pub y_jod: &'a ObjectRegressor<T>,
     /// `Y_ft` and the contact force `λ_t` it multiplies; `None` where gated off.
-    pub y_ft: Option<(&'a SMatrix<T, 6, 7>, T)>,
+    pub y_ft: Option<(&'a LambdaMap<T>, T)>,
     /// `Y_fI` and the scalar it multiplies (`λ_I` in the paper; 1 when `Y_fI` was built from the
     /// whole internal wrench `Eλ_I`).
-    pub y_fi: (&'a SMatrix<T, 6, 7>, T),
+    pub y_fi: (&'a LambdaMap<T>, T),
     /// `Y_k` per arm (eq. 2).
     pub y_k: &'a [Matrix3<T>; 2],
     /// `(𝓡⁻¹J_o†)ᵀ K (x̃̇_t + αx̃_t)` split per arm (eq. 49 with the derivative, design note §3).
@@ -118,26 +118,26 @@ pub fn adapt<T: RealField + Copy>(
             i0.theta_d.get(a),
             at.theta_d.get_mut(a),
         ) {
-            let upd = y.transpose() * sa * (l_d * dt) - (*th - th0) * leak;
+            let upd = y.tr_mul(sa) * (l_d * dt) - (*th - th0) * leak;
             let (p, f) = project(bd, &(*th + upd));
             *th = p;
             *flag = f;
         }
     }
     let s = inp.s;
-    let mut upd = inp.y_jod.transpose() * s * (l_jod * dt) - (est.theta_jod - i0.theta_jod) * leak;
+    let mut upd = inp.y_jod.tr_mul(s) * (l_jod * dt) - (est.theta_jod - i0.theta_jod) * leak;
     if let Some(c) = &inp.jod_centre {
         upd -= (est.theta_jod - c) * (g.sigma_jod * dt);
     }
     (next.theta_jod, at.theta_jod) = project(&b.theta_jod, &(est.theta_jod + upd));
     if let Some((y, lam_t)) = inp.y_ft {
-        let upd = -(y.transpose() * s * (l_ft * lam_t * dt)) - (est.theta_ft - i0.theta_ft) * leak;
+        let upd = -(y.tr_mul(s) * (l_ft * lam_t * dt)) - (est.theta_ft - i0.theta_ft) * leak;
         (next.theta_ft, at.theta_ft) = project(&b.theta_ft, &(est.theta_ft + upd));
     } else {
         at.theta_ft = project(&b.theta_ft, &est.theta_ft).1;
     }
     let (y_fi, lam_i) = inp.y_fi;
-    let upd = y_fi.transpose() * s * (l_fi * lam_i * dt) - (est.theta_fi - i0.theta_fi) * leak;
+    let upd = y_fi.tr_mul(s) * (l_fi * lam_i * dt) - (est.theta_fi - i0.theta_fi) * leak;
     (next.theta_fi, at.theta_fi) = project(&b.theta_fi, &(est.theta_fi + upd));
     let two = T::one() + T::one();
     let [y_k1, y_k2] = inp.y_k;

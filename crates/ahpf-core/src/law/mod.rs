@@ -240,7 +240,10 @@ impl<T: RealField + Copy> Controller<T> {
         let rls_next = rls_next.projected(mlo, mhi, cfg.bounds.max_tip_to_com_m);
         let inertial = rls_next.estimate();
         let mass_rls = inertial.mass_kg.max(mlo).min(mhi);
-        let com_rls = rls_next.com_world(&m.x_t);
+        // The object's rotation R(θ_o), once for the identified COM and eq. 19 (the same
+        // product `RlsEstimator::com_world` forms).
+        let rot_o = crate::grasp::rot2(theta_o);
+        let com_rls = pt + rot_o * inertial.tip_to_com_obj;
         let mass_contact = match cfg.contact_mass {
             ContactMass::Identified => mass_rls,
             ContactMass::Adaptive => state
@@ -257,11 +260,11 @@ impl<T: RealField + Copy> Controller<T> {
         // COM estimate (eq. 19), frozen in CHPF, and the object model's reference point.
         let pts = [p1, p2, pt];
         let com_next = if adaptive {
-            state.com.updated(&g.com, &pts, theta_o, dt)
+            state.com.updated_rotated(&g.com, &pts, &rot_o, dt)
         } else {
             state.com
         };
-        let x_o19 = com_next.com(&pts, theta_o);
+        let x_o19 = com_next.com_rotated(&pts, &rot_o);
         let x_o = match cfg.object_frame {
             ObjectFrame::Eq19 => x_o19,
             ObjectFrame::Identified => com_rls,
@@ -465,10 +468,10 @@ impl<T: RealField + Copy> Controller<T> {
         };
         let terms = torque::TorqueTerms {
             k_p_s: s * g.k_p,
-            arm_dynamics: join(&(y_d[0] * est.theta_d[0]), &(y_d[1] * est.theta_d[1])),
-            object_dynamics: y_jod * est.theta_jod,
-            internal_ff: y_fi * est.theta_fi * y_fi_scale,
-            contact_ff: y_ft.as_ref().map(|y| y * est.theta_ft * lam_t),
+            arm_dynamics: join(&y_d[0].mul(&est.theta_d[0]), &y_d[1].mul(&est.theta_d[1])),
+            object_dynamics: y_jod.mul(&est.theta_jod),
+            internal_ff: y_fi.mul(&est.theta_fi) * y_fi_scale,
+            contact_ff: y_ft.as_ref().map(|y| y.mul(&est.theta_ft) * lam_t),
             internal_fb: torque::internal_feedback(
                 &jhat,
                 &internal_e,
