@@ -71,10 +71,41 @@ fn det_from<T: RealField + Copy>(m: &Matrix3<T>, cof: &Matrix3<T>) -> T {
 }
 
 /// `λ(σ)² ≤ ε_mach σ²`: damping changes `σ/(σ² + λ²)` from `1/σ` by less than one rounding.
+///
+/// Decided without `exp` when σ is far from the threshold ([`clearly_undamped`]); the answer
+/// is always that of the exact test below.
 #[inline]
 fn undamped<T: RealField + Copy>(sigma: T, d: &Damping<T>) -> bool {
+    clearly_undamped(sigma, d) || undamped_exact(sigma, d).0
+}
+
+/// The exact test of [`undamped`] and the damping `λ(σ)` it computed.
+#[inline]
+fn undamped_exact<T: RealField + Copy>(sigma: T, d: &Damping<T>) -> (bool, T) {
     let lam = damping_factor(sigma, d);
-    sigma > T::zero() && lam * lam <= <T as approx::AbsDiffEq>::default_epsilon() * sigma * sigma
+    (
+        sigma > T::zero()
+            && lam * lam <= <T as approx::AbsDiffEq>::default_epsilon() * sigma * sigma,
+        lam,
+    )
+}
+
+/// A sufficient condition for [`undamped_exact`], without `exp`: with `y = 2(σ/ε)²`,
+/// `L = (1 + y/1024)^1024 ≤ e^y` (ten squarings), so `4 λ_max² ≤ ε_mach σ² L` implies
+/// `λ(σ)² = λ_max² e^{−y} ≤ ε_mach σ²/4`, which the rounded exact test (a few roundings,
+/// relative) then passes too. Non-finite or non-positive values fail it (the exact test
+/// decides them).
+#[inline]
+pub(crate) fn clearly_undamped<T: RealField + Copy>(sigma: T, d: &Damping<T>) -> bool {
+    let x = sigma / d.epsilon;
+    let mut l = T::one() + (x * x) * T::from_subset(&(2.0 / 1024.0));
+    for _ in 0..10 {
+        l *= l;
+    }
+    let four = T::from_subset(&4.0);
+    sigma > T::zero()
+        && d.lambda_max * d.lambda_max * four
+            <= <T as approx::AbsDiffEq>::default_epsilon() * (sigma * sigma) * l
 }
 
 /// Gaussian-damped pseudoinverse of a 3×3 Jacobian block (eq. 27), without an SVD.
@@ -170,7 +201,9 @@ pub fn damped_pinv3_no_svd<T: RealField + Copy>(
         return None;
     }
     let s3 = mu.sqrt();
-    if undamped(s3, d) {
+    // σ₃ damped is the common case here: the exact test's λ(σ₃) is the one step 3 needs.
+    let (s3_undamped, lam) = undamped_exact(s3, d);
+    if s3_undamped {
         return inverse();
     }
     // Step 2: σ₂ must be undamped.
@@ -208,7 +241,6 @@ pub fn damped_pinv3_no_svd<T: RealField + Copy>(
     let b = j + u * v.transpose() * (t - sig);
     let cofb = cofactors(&b);
     let detb = det_from(&b, &cofb);
-    let lam = damping_factor(s3, d);
     let gain = sig / (s3 * s3 + lam * lam);
     let out = cofb.transpose() / detb + v * u.transpose() * (gain - T::one() / t);
     out.iter().all(|x| x.is_finite()).then_some(out)
@@ -247,5 +279,48 @@ pub fn damped_pinv3_svd<T: RealField + Copy>(
         Ok(out)
     } else {
         Err(PinvError::NonFinite)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn check<T: RealField + Copy>(sigma: T, d: &Damping<T>) -> Result<(), TestCaseError> {
+        if clearly_undamped(sigma, d) {
+            prop_assert!(undamped_exact(sigma, d).0);
+        }
+        prop_assert_eq!(undamped(sigma, d), undamped_exact(sigma, d).0);
+        Ok(())
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(20_000))]
+        // The exp-free shortcut never says "undamped" where the exact test would not, so the
+        // decision (and the pseudoinverse) is unchanged.
+        #[test]
+        fn shortcut_implies_exact_test(
+            ratio in 0.0f64..20.0, lambda_max in 1e-3f64..10.0, epsilon in 1e-3f64..1.0
+        ) {
+            let sigma = ratio * epsilon;
+            check(sigma, &Damping { lambda_max, epsilon })?;
+            check(sigma as f32, &Damping { lambda_max: lambda_max as f32, epsilon: epsilon as f32 })?;
+        }
+    }
+
+    #[test]
+    fn shortcut_fires_away_from_the_threshold_only() {
+        let d = Damping {
+            lambda_max: 0.1,
+            epsilon: 0.05,
+        };
+        // The exact threshold is near σ = 0.207 (f64); the shortcut takes σ ≥ 0.214 ...
+        assert!(clearly_undamped(0.214, &d));
+        assert!(undamped_exact(0.21, &d).0 && !clearly_undamped(0.21, &d));
+        // ... and never a damped one, nor NaN or a negative σ.
+        assert!(!clearly_undamped(0.2, &d) && !undamped_exact(0.2, &d).0);
+        assert!(!clearly_undamped(f64::NAN, &d) && !clearly_undamped(-1.0, &d));
+        assert!(clearly_undamped(f64::INFINITY, &d));
     }
 }

@@ -47,12 +47,60 @@ pub fn project<T: RealField + Copy, const N: usize>(
     b: &Bounds<T, N>,
     v: &SVector<T, N>,
 ) -> (SVector<T, N>, bool) {
-    let p = b.project(v);
-    let at = p
-        .iter()
-        .zip(b.lo.iter().zip(b.hi.iter()))
-        .any(|(x, (lo, hi))| lo < hi && (x <= lo || x >= hi));
+    // `Bounds::project` element by element, over plain arrays (nalgebra's strided iterators
+    // cost several times more here).
+    let mut p = *v;
+    let mut at = false;
+    for ((x, lo), hi) in arr_mut(&mut p).iter_mut().zip(arr(&b.lo)).zip(arr(&b.hi)) {
+        *x = x.max(*lo).min(*hi);
+        at |= lo < hi && (*x <= *lo || *x >= *hi);
+    }
     (p, at)
+}
+
+/// The elements of a static vector as an array.
+#[inline]
+fn arr<T, const N: usize>(v: &SVector<T, N>) -> &[T; N] {
+    let [a] = &v.data.0;
+    a
+}
+
+#[inline]
+fn arr_mut<T, const N: usize>(v: &mut SVector<T, N>) -> &mut [T; N] {
+    let [a] = &mut v.data.0;
+    a
+}
+
+/// One explicit-Euler step of an adaptation law, projected: [`project`] of
+/// `θ + (gain·grad − (θ − θ₀)·leak [− (θ − θ_c)·k_c])`, element by element in one pass (the
+/// operations of the vector expression, in its order).
+#[inline]
+fn euler_projected<T: RealField + Copy, const N: usize>(
+    b: &Bounds<T, N>,
+    th: &SVector<T, N>,
+    grad: &SVector<T, N>,
+    gain: T,
+    th0: &SVector<T, N>,
+    leak: T,
+    centre: Option<(&SVector<T, N>, T)>,
+) -> (SVector<T, N>, bool) {
+    let mut v = *th;
+    let it = arr_mut(&mut v).iter_mut().zip(arr(grad)).zip(arr(th0));
+    match centre {
+        None => {
+            for ((x, g), t0) in it {
+                *x = *x + (*g * gain - (*x - *t0) * leak);
+            }
+        }
+        Some((c, kc)) => {
+            for (((x, g), t0), c) in it.zip(arr(c)) {
+                let mut upd = *g * gain - (*x - *t0) * leak;
+                upd -= (*x - *c) * kc;
+                *x += upd;
+            }
+        }
+    }
+    project(b, &v)
 }
 
 /// The signals the adaptation laws need at one step.
@@ -118,34 +166,107 @@ pub fn adapt<T: RealField + Copy>(
             i0.theta_d.get(a),
             at.theta_d.get_mut(a),
         ) {
-            let upd = y.tr_mul(sa) * (l_d * dt) - (*th - th0) * leak;
-            let (p, f) = project(bd, &(*th + upd));
-            *th = p;
-            *flag = f;
+            (*th, *flag) = euler_projected(bd, th, &y.tr_mul(sa), l_d * dt, th0, leak, None);
         }
     }
     let s = inp.s;
-    let mut upd = inp.y_jod.tr_mul(s) * (l_jod * dt) - (est.theta_jod - i0.theta_jod) * leak;
-    if let Some(c) = &inp.jod_centre {
-        upd -= (est.theta_jod - c) * (g.sigma_jod * dt);
-    }
-    (next.theta_jod, at.theta_jod) = project(&b.theta_jod, &(est.theta_jod + upd));
+    let centre = inp.jod_centre.as_ref().map(|c| (c, g.sigma_jod * dt));
+    (next.theta_jod, at.theta_jod) = euler_projected(
+        &b.theta_jod,
+        &est.theta_jod,
+        &inp.y_jod.tr_mul(s),
+        l_jod * dt,
+        &i0.theta_jod,
+        leak,
+        centre,
+    );
     if let Some((y, lam_t)) = inp.y_ft {
-        let upd = -(y.tr_mul(s) * (l_ft * lam_t * dt)) - (est.theta_ft - i0.theta_ft) * leak;
-        (next.theta_ft, at.theta_ft) = project(&b.theta_ft, &(est.theta_ft + upd));
+        // −(g·k) = g·(−k) exactly.
+        (next.theta_ft, at.theta_ft) = euler_projected(
+            &b.theta_ft,
+            &est.theta_ft,
+            &y.tr_mul(s),
+            -(l_ft * lam_t * dt),
+            &i0.theta_ft,
+            leak,
+            None,
+        );
     } else {
         at.theta_ft = project(&b.theta_ft, &est.theta_ft).1;
     }
     let (y_fi, lam_i) = inp.y_fi;
-    let upd = y_fi.tr_mul(s) * (l_fi * lam_i * dt) - (est.theta_fi - i0.theta_fi) * leak;
-    (next.theta_fi, at.theta_fi) = project(&b.theta_fi, &(est.theta_fi + upd));
+    (next.theta_fi, at.theta_fi) = euler_projected(
+        &b.theta_fi,
+        &est.theta_fi,
+        &y_fi.tr_mul(s),
+        l_fi * lam_i * dt,
+        &i0.theta_fi,
+        leak,
+        None,
+    );
     let two = T::one() + T::one();
     let [y_k1, y_k2] = inp.y_k;
     let [kv1, kv2] = inp.kin_error;
     let dk = super::join(&(y_k1.transpose() * kv1), &(y_k2.transpose() * kv2)) * (two * l_k * dt);
-    (next.theta_k, at.theta_k) = project(
-        &b.theta_k,
-        &(est.theta_k - dk - (est.theta_k - i0.theta_k) * leak),
-    );
+    // θ_k − dk − (θ_k − θ_k(0))·leak, element by element.
+    let mut v = est.theta_k;
+    for ((x, d), t0) in arr_mut(&mut v)
+        .iter_mut()
+        .zip(arr(&dk))
+        .zip(arr(&i0.theta_k))
+    {
+        *x = *x - *d - (*x - *t0) * leak;
+    }
+    (next.theta_k, at.theta_k) = project(&b.theta_k, &v);
     (next, at)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// `(p, at)` of the vector expressions the one-pass forms replace.
+    fn reference(
+        b: &Bounds<f64, 7>,
+        th: &SVector<f64, 7>,
+        grad: &SVector<f64, 7>,
+        gain: f64,
+        th0: &SVector<f64, 7>,
+        leak: f64,
+        centre: Option<(&SVector<f64, 7>, f64)>,
+    ) -> (SVector<f64, 7>, bool) {
+        let mut upd = grad * gain - (th - th0) * leak;
+        if let Some((c, kc)) = centre {
+            upd -= (th - c) * kc;
+        }
+        let p = b.project(&(th + upd));
+        let at = p
+            .iter()
+            .zip(b.lo.iter().zip(b.hi.iter()))
+            .any(|(x, (lo, hi))| lo < hi && (x <= lo || x >= hi));
+        (p, at)
+    }
+
+    fn v7() -> impl Strategy<Value = SVector<f64, 7>> {
+        prop::array::uniform7(-2.0f64..2.0).prop_map(SVector::from)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(5000))]
+        #[test]
+        fn euler_projected_equals_the_vector_form(
+            th in v7(), grad in v7(), th0 in v7(), c in v7(), lo in v7(), w in v7(),
+            gain in -1.0f64..1.0, leak in 0.0f64..0.1, kc in 0.0f64..0.1, centred: bool,
+        ) {
+            // Some zero-width boxes (a frozen parameter) among the ordinary ones.
+            let hi = lo + w.map(|x| if x < -1.5 { 0.0 } else { x.abs() });
+            let b = Bounds { lo, hi };
+            let centre = centred.then_some((&c, kc));
+            prop_assert_eq!(
+                euler_projected(&b, &th, &grad, gain, &th0, leak, centre),
+                reference(&b, &th, &grad, gain, &th0, leak, centre)
+            );
+        }
+    }
 }
