@@ -176,25 +176,18 @@ impl<T: RealField + Copy> Controller<T> {
             return Err(StepError::NonFinite(crate::error::Input::Reference));
         }
         // Vision pose filter (see `estimators::vision`); everything below reads the filtered
-        // poses.
-        let (vision_next, m) = match self.config.vision_filter_tau_s {
+        // poses `x_e1, x_e2, x_t` (the rest of the measurement is used as given, not copied).
+        let (vision_next, [x_e1, x_e2, x_t]) = match self.config.vision_filter_tau_s {
             Some(tau) => {
                 let zv = [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t];
                 let v = [m_raw.xd_e[0], m_raw.xd_e[1], m_raw.xd_t];
                 let f = state.vision.updated(&zv, &v, tau, dt);
-                let [e1, e2, t] = f.pose;
-                (
-                    f,
-                    Measurement {
-                        x_e: [e1, e2],
-                        x_t: t,
-                        ..*m_raw
-                    },
-                )
+                let pose = f.pose;
+                (f, pose)
             }
-            None => (state.vision, *m_raw),
+            None => (state.vision, [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t]),
         };
-        let m = &m;
+        let m = m_raw;
         let cfg = &self.config;
         let g = &cfg.gains;
         let lim = &cfg.limits;
@@ -202,11 +195,11 @@ impl<T: RealField + Copy> Controller<T> {
         let zero = T::zero();
         let gravity = cfg.gravity;
 
-        let p1 = xy(&m.x_e[0]);
-        let p2 = xy(&m.x_e[1]);
-        let pt = xy(&m.x_t);
+        let p1 = xy(&x_e1);
+        let p2 = xy(&x_e2);
+        let pt = xy(&x_t);
         // The object frame is aligned with the tip frame (the tip heading is θ_o).
-        let theta_o = m.x_t.z;
+        let theta_o = x_t.z;
         let omega = m.xd_t.z;
 
         // Surface at the measured tip.
@@ -226,7 +219,7 @@ impl<T: RealField + Copy> Controller<T> {
         // Wrist-wrench identification of mass and COM.
         let rls_next = if cfg.runs_rls() {
             let sample = RlsSample {
-                x_t: m.x_t,
+                x_t,
                 xd_t: m.xd_t,
                 p_e: [p1, p2],
                 f_e: m.f_e,
@@ -364,7 +357,7 @@ impl<T: RealField + Copy> Controller<T> {
         } else {
             Matrix3::identity()
         };
-        let x_tilde_raw = reference::tip_error(&r.x_td, &m.x_t);
+        let x_tilde_raw = reference::tip_error(&r.x_td, &x_t);
         let x_tilde = if project {
             projector * x_tilde_raw
         } else if approaching {
