@@ -36,6 +36,13 @@ pub fn wrap_angle<T: RealField + Copy>(a: T) -> T {
     x
 }
 
+/// `√2` as a constant: the correctly rounded value, i.e. exactly what `(1 + 1).sqrt()` gives
+/// in f32 and f64, without a square root at run time (a software routine on a Cortex-M).
+#[inline]
+pub(crate) fn sqrt2<T: RealField + Copy>() -> T {
+    T::from_subset(&core::f64::consts::SQRT_2)
+}
+
 /// Rotation matrix `R(θ)` of the plane.
 #[inline]
 pub fn rot2<T: RealField + Copy>(theta: T) -> nalgebra::Matrix2<T> {
@@ -99,7 +106,7 @@ pub fn squeeze_direction<T: RealField + Copy>(
     if !(n > <T as approx::AbsDiffEq>::default_epsilon()) {
         return None;
     }
-    let u = d / (n * (T::one() + T::one()).sqrt());
+    let u = d / (n * sqrt2::<T>());
     let z = T::zero();
     Some(Vector6::new(-u.x, -u.y, z, u.x, u.y, z))
 }
@@ -198,6 +205,30 @@ impl<T: RealField + Copy> GraspGeometry<T> {
         gd
     }
 
+    /// `Ġ x` (= `self.g_dot(omega) * x`, the same numbers up to the sign of a zero) from the
+    /// four non-zero entries of `Ġ`.
+    #[inline]
+    pub fn g_dot_times(&self, omega: T, x: &Vector3<T>) -> Vector6<T> {
+        let [r1, r2, rt] = self.r;
+        let (d1, d2) = (r1 - rt, r2 - rt);
+        let z = T::zero();
+        Vector6::new(
+            (-omega * d1.x) * x.z,
+            (-omega * d1.y) * x.z,
+            z,
+            (-omega * d2.x) * x.z,
+            (-omega * d2.y) * x.z,
+            z,
+        )
+    }
+
+    /// `𝓡̇ x` (= `self.tip_map_dot(omega) * x`, up to the sign of a zero).
+    #[inline]
+    pub fn tip_map_dot_times(&self, omega: T, x: &Vector3<T>) -> Vector3<T> {
+        let rt = self.r[2];
+        Vector3::new((omega * rt.x) * x.z, (omega * rt.y) * x.z, T::zero())
+    }
+
     /// Time derivative of `𝓡` for a rigid object turning at `omega` rad/s.
     pub fn tip_map_dot(&self, omega: T) -> Matrix3<T> {
         let rt = self.r[2];
@@ -232,4 +263,17 @@ pub fn tip_wrench_at_com<T: RealField + Copy>(
     j_t: &Vector3<T>,
 ) -> Vector3<T> {
     geom.tip_map_inv.transpose() * j_t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::sqrt2;
+    use nalgebra::ComplexField;
+
+    #[test]
+    fn sqrt2_constant_is_the_rounded_square_root() {
+        assert_eq!(sqrt2::<f64>(), ComplexField::sqrt(2.0f64));
+        assert_eq!(sqrt2::<f32>(), ComplexField::sqrt(2.0f32));
+        assert_eq!(sqrt2::<f32>().to_bits(), 0x3FB5_04F3);
+    }
 }

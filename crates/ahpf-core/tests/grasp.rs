@@ -339,3 +339,35 @@ both!(
     1e-9,
     1e-5
 );
+
+mod sparse_rates {
+    use ahpf_core::grasp::GraspGeometry;
+    use ahpf_core::law::internal::InternalBasis;
+    use nalgebra::{Vector2, Vector3};
+    use proptest::prelude::*;
+
+    fn p2() -> impl Strategy<Value = Vector2<f64>> {
+        prop::array::uniform2(-1.0f64..1.0).prop_map(Vector2::from)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(3000))]
+        // The rate products skip only the structurally zero entries, in nalgebra's order: the
+        // same numbers as the dense products (== treats ±0 alike).
+        #[test]
+        fn rate_products_equal_the_dense_ones(
+            p1 in p2(), p2_ in p2(), pt in p2(), xo in p2(),
+            x in prop::array::uniform3(-10.0f64..10.0), omega in -5.0f64..5.0, l in 0.1f64..2.0,
+        ) {
+            let x = Vector3::from(x);
+            prop_assume!((p1 - p2_).norm() > 1e-3);
+            let g = GraspGeometry::new(&p1, &p2_, &pt, &xo);
+            prop_assume!(g.is_some());
+            let Some(g) = g else { unreachable!() };
+            prop_assert_eq!(g.g_dot_times(omega, &x), g.g_dot(omega) * x);
+            prop_assert_eq!(g.tip_map_dot_times(omega, &x), g.tip_map_dot(omega) * x);
+            let Some(b) = InternalBasis::new(&p1, &p2_, l) else { unreachable!() };
+            prop_assert_eq!(b.apply_dot_times(omega, &x), b.apply_dot(omega) * x);
+        }
+    }
+}

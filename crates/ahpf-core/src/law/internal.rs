@@ -48,7 +48,7 @@ impl<T: RealField + Copy> InternalBasis<T> {
         let w = perp(&u);
         let z = T::zero();
         let two = T::one() + T::one();
-        let r2 = two.sqrt();
+        let r2 = crate::grasp::sqrt2::<T>();
         let half_d = d / two;
         let shear_norm = (two + half_d * half_d * two / (l_m * l_m)).sqrt();
         let squeeze = Vector6::new(-u.x, -u.y, z, u.x, u.y, z) / r2;
@@ -86,5 +86,17 @@ impl<T: RealField + Copy> InternalBasis<T> {
     #[inline]
     pub fn apply_dot(&self, omega: T) -> SMatrix<T, 6, 3> {
         self.apply_rate * omega
+    }
+
+    /// `Ė_w x` (= `self.apply_dot(omega) * x`, up to the sign of a zero): the moment column
+    /// of `Ė_w` and the moment rows are zero.
+    #[inline]
+    pub fn apply_dot_times(&self, omega: T, x: &Vector3<T>) -> Vector6<T> {
+        let a = &self.apply_rate;
+        let row = |i: usize| -> T {
+            let e = |j: usize| a.get((i, j)).copied().unwrap_or_else(T::zero) * omega;
+            e(0) * x.x + e(2) * x.z
+        };
+        Vector6::new(row(0), row(1), T::zero(), row(3), row(4), T::zero())
     }
 }

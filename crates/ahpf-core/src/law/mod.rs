@@ -414,9 +414,9 @@ impl<T: RealField + Copy> Controller<T> {
         let v_int_dot = if columns == 1 {
             (geom.squeeze_dot(omega) * dl_fi.x + geom.squeeze * dl_i.x) * g.kappa
         } else {
-            (basis.apply_dot(omega) * dl_fi + basis.apply * dl_i) * g.kappa
+            (basis.apply_dot_times(omega, &dl_fi) + basis.apply * dl_i) * g.kappa
         };
-        let v_dot = geom.g_dot(omega) * xd_tr + geom.g * xdd_tr + v_int_dot;
+        let v_dot = geom.g_dot_times(omega, &xd_tr) + geom.g * xdd_tr + v_int_dot;
         let qdd_r = reference::reference_joint_accelerations(&jpinv, &jpinv_dot, &v, &v_dot);
 
         // Sliding variable (eq. 29).
@@ -424,7 +424,7 @@ impl<T: RealField + Copy> Controller<T> {
 
         // Regressors (eqs. 35–40).
         let y_d = arm_dynamics_regressors(&trig, &m.q, &m.qd, &qd_r, &qdd_r, gravity);
-        let xdd_or = geom.tip_map_dot(omega) * xd_tr + geom.tip_map * xdd_tr;
+        let xdd_or = geom.tip_map_dot_times(omega, &xd_tr) + geom.tip_map * xdd_tr;
         let y_jod = object_regressor_with(&trig, &geom.p, &xdd_or, gravity);
         let (lam_t, lam_i) = match cfg.feedforward {
             ForceFeedforward::Measured => (lambda_t_hat.max(zero), lambda_i_meas),
