@@ -140,7 +140,7 @@ pub fn damped_pinv3<T: RealField + Copy>(
     j: &Matrix3<T>,
     d: &Damping<T>,
 ) -> Result<Matrix3<T>, PinvError> {
-    if !j.iter().all(|v| v.is_finite()) {
+    if !j.as_slice().iter().all(|v| v.is_finite()) {
         return Err(PinvError::NonFinite);
     }
     match damped_pinv3_no_svd(j, d) {
@@ -174,7 +174,7 @@ pub fn damped_pinv3_no_svd<T: RealField + Copy>(
     }
     let inverse = || {
         let inv = cof.transpose() / det;
-        inv.iter().all(|v| v.is_finite()).then_some(inv)
+        inv.as_slice().iter().all(|v| v.is_finite()).then_some(inv)
     };
     // Step 1: Newton on p(μ) = ((μ − c₂)μ + c₁)μ − c₀ from 0; first iterate c₀/c₁.
     let mut mu = c0 / c1;
@@ -243,7 +243,7 @@ pub fn damped_pinv3_no_svd<T: RealField + Copy>(
     let detb = det_from(&b, &cofb);
     let gain = sig / (s3 * s3 + lam * lam);
     let out = cofb.transpose() / detb + v * u.transpose() * (gain - T::one() / t);
-    out.iter().all(|x| x.is_finite()).then_some(out)
+    out.as_slice().iter().all(|x| x.is_finite()).then_some(out)
 }
 
 /// Eq. 27 evaluated through the SVD unconditionally (reference path, also used by tests).
@@ -251,7 +251,7 @@ pub fn damped_pinv3_svd<T: RealField + Copy>(
     j: &Matrix3<T>,
     d: &Damping<T>,
 ) -> Result<Matrix3<T>, PinvError> {
-    if !j.iter().all(|v| v.is_finite()) {
+    if !j.as_slice().iter().all(|v| v.is_finite()) {
         return Err(PinvError::NonFinite);
     }
     let svd = SVD::try_new(
@@ -275,7 +275,7 @@ pub fn damped_pinv3_svd<T: RealField + Copy>(
             out += v_t.row(i).transpose() * u.column(i).transpose() * w;
         }
     }
-    if out.iter().all(|v| v.is_finite()) {
+    if out.as_slice().iter().all(|v| v.is_finite()) {
         Ok(out)
     } else {
         Err(PinvError::NonFinite)

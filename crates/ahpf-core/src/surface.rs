@@ -76,12 +76,14 @@ impl<T: RealField + Copy> Surface<T> {
         match self {
             Surface::None => true,
             Surface::Flat { point, normal } => {
-                point.iter().all(|v| v.is_finite())
-                    && normal.iter().all(|v| v.is_finite())
+                point.as_slice().iter().all(|v| v.is_finite())
+                    && normal.as_slice().iter().all(|v| v.is_finite())
                     && (normal.norm() - T::one()).abs() <= tol
             }
             Surface::Disc { centre, radius } => {
-                centre.iter().all(|v| v.is_finite()) && radius.is_finite() && *radius > T::zero()
+                centre.as_slice().iter().all(|v| v.is_finite())
+                    && radius.is_finite()
+                    && *radius > T::zero()
             }
         }
     }

@@ -61,7 +61,9 @@ pub(crate) fn xy<T: RealField + Copy>(v: &Vector3<T>) -> Vector2<T> {
 
 #[inline]
 pub(crate) fn finite<T: RealField + Copy, const N: usize>(v: &SVector<T, N>) -> bool {
-    v.iter().all(|x| x.is_finite())
+    // Over the plain array: nalgebra's strided iterator costs several times more here.
+    let [a] = &v.data.0;
+    a.iter().all(|x| x.is_finite())
 }
 
 #[inline]
@@ -482,8 +484,9 @@ impl<T: RealField + Copy> Controller<T> {
         }
         let mut saturated = [false; 6];
         for ((t, lim_j), flag) in tau
+            .as_mut_slice()
             .iter_mut()
-            .zip(lim.tau_max.iter())
+            .zip(lim.tau_max.as_slice())
             .zip(saturated.iter_mut())
         {
             if t.abs() > *lim_j {
@@ -554,7 +557,7 @@ impl<T: RealField + Copy> Controller<T> {
             && finite(&est_next.theta_jod)
             && finite(&est_next.theta_ft)
             && finite(&est_next.theta_fi);
-        let estimators_ok = rls_next.theta().iter().all(|v| v.is_finite())
+        let estimators_ok = finite(rls_next.theta())
             && com_next.f_hat.iter().all(finite)
             && vision_next.pose.iter().all(finite);
         if !est_ok || !estimators_ok || !finite(&qdd_r) {

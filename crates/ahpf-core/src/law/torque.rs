@@ -29,15 +29,18 @@ pub fn internal_feedback<T: RealField + Copy>(
     dl_fi: &Vector3<T>,
     gamma: T,
 ) -> Vector6<T> {
+    // Over plain arrays (nalgebra's column and strided iterators cost more than the sums).
+    let cols = e.data.0;
+    let [[d0, d1, d2]] = dl_i.data.0;
+    let [[f0, f1, f2]] = dl_fi.data.0;
     let mut tau = Vector6::zeros();
-    for ((col, di), dfi) in e
-        .column_iter()
-        .zip(dl_i.iter())
-        .zip(dl_fi.iter())
+    for (col, (di, dfi)) in cols
+        .iter()
+        .zip([(d0, f0), (d1, f1), (d2, f2)])
         .take(columns)
     {
-        let sq = *di + gamma * *dfi;
-        tau += jt_times(jhat, &col.into_owned()) * sq;
+        let sq = di + gamma * dfi;
+        tau += jt_times(jhat, &Vector6::from(*col)) * sq;
     }
     tau
 }

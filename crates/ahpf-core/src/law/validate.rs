@@ -56,16 +56,21 @@ impl<T: RealField + Copy> Controller<T> {
             return Err(StepError::SurfaceUndefined);
         }
         for (j, ((q, lo), hi)) in
-            m.q.iter()
-                .zip(lim.joint_lo.iter())
-                .zip(lim.joint_hi.iter())
+            m.q.as_slice()
+                .iter()
+                .zip(lim.joint_lo.as_slice())
+                .zip(lim.joint_hi.as_slice())
                 .enumerate()
         {
             if q < lo || q > hi {
                 return Err(StepError::JointOutOfRange(j as u8));
             }
         }
-        if m.qd.iter().any(|v| v.abs() > lim.max_joint_rate_rad_s) {
+        if m.qd
+            .as_slice()
+            .iter()
+            .any(|v| v.abs() > lim.max_joint_rate_rad_s)
+        {
             return Err(StepError::RateTooLarge(Input::JointRates));
         }
         let twists = [
