@@ -61,7 +61,9 @@ pub(crate) fn xy<T: RealField + Copy>(v: &Vector3<T>) -> Vector2<T> {
 
 #[inline]
 pub(crate) fn finite<T: RealField + Copy, const N: usize>(v: &SVector<T, N>) -> bool {
-    v.iter().all(|x| x.is_finite())
+    // Over the plain array: nalgebra's strided iterator costs several times more here.
+    let [a] = &v.data.0;
+    a.iter().all(|x| x.is_finite())
 }
 
 #[inline]
@@ -184,25 +186,18 @@ impl<T: RealField + Copy> Controller<T> {
             m_raw
         };
         // Vision pose filter (see `estimators::vision`); everything below reads the filtered
-        // poses.
-        let (vision_next, m) = match self.config.vision_filter_tau_s {
+        // poses `x_e1, x_e2, x_t` (the rest of the measurement is used as given, not copied).
+        let (vision_next, [x_e1, x_e2, x_t]) = match self.config.vision_filter_tau_s {
             Some(tau) => {
                 let zv = [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t];
                 let v = [m_raw.xd_e[0], m_raw.xd_e[1], m_raw.xd_t];
                 let f = state.vision.updated(&zv, &v, tau, dt);
-                let [e1, e2, t] = f.pose;
-                (
-                    f,
-                    Measurement {
-                        x_e: [e1, e2],
-                        x_t: t,
-                        ..*m_raw
-                    },
-                )
+                let pose = f.pose;
+                (f, pose)
             }
-            None => (state.vision, *m_raw),
+            None => (state.vision, [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t]),
         };
-        let m = &m;
+        let m = m_raw;
         let cfg = &self.config;
         let g = &cfg.gains;
         let lim = &cfg.limits;
@@ -210,11 +205,11 @@ impl<T: RealField + Copy> Controller<T> {
         let zero = T::zero();
         let gravity = cfg.gravity;
 
-        let p1 = xy(&m.x_e[0]);
-        let p2 = xy(&m.x_e[1]);
-        let pt = xy(&m.x_t);
+        let p1 = xy(&x_e1);
+        let p2 = xy(&x_e2);
+        let pt = xy(&x_t);
         // The object frame is aligned with the tip frame (the tip heading is θ_o).
-        let theta_o = m.x_t.z;
+        let theta_o = x_t.z;
         let omega = m.xd_t.z;
 
         // Surface at the measured tip.
@@ -234,7 +229,7 @@ impl<T: RealField + Copy> Controller<T> {
         // Wrist-wrench identification of mass and COM.
         let rls_next = if cfg.runs_rls() {
             let sample = RlsSample {
-                x_t: m.x_t,
+                x_t,
                 xd_t: m.xd_t,
                 p_e: [p1, p2],
                 f_e: m.f_e,
@@ -248,7 +243,10 @@ impl<T: RealField + Copy> Controller<T> {
         let rls_next = rls_next.projected(mlo, mhi, cfg.bounds.max_tip_to_com_m);
         let inertial = rls_next.estimate();
         let mass_rls = inertial.mass_kg.max(mlo).min(mhi);
-        let com_rls = rls_next.com_world(&m.x_t);
+        // The object's rotation R(θ_o), once for the identified COM and eq. 19 (the same
+        // product `RlsEstimator::com_world` forms).
+        let rot_o = crate::grasp::rot2(theta_o);
+        let com_rls = pt + rot_o * inertial.tip_to_com_obj;
         let mass_contact = match cfg.contact_mass {
             ContactMass::Identified => mass_rls,
             ContactMass::Adaptive => state
@@ -265,11 +263,11 @@ impl<T: RealField + Copy> Controller<T> {
         // COM estimate (eq. 19), frozen in CHPF, and the object model's reference point.
         let pts = [p1, p2, pt];
         let com_next = if adaptive {
-            state.com.updated(&g.com, &pts, theta_o, dt)
+            state.com.updated_rotated(&g.com, &pts, &rot_o, dt)
         } else {
             state.com
         };
-        let x_o19 = com_next.com(&pts, theta_o);
+        let x_o19 = com_next.com_rotated(&pts, &rot_o);
         let x_o = match cfg.object_frame {
             ObjectFrame::Eq19 => x_o19,
             ObjectFrame::Identified => com_rls,
@@ -369,7 +367,7 @@ impl<T: RealField + Copy> Controller<T> {
         } else {
             Matrix3::identity()
         };
-        let x_tilde_raw = reference::tip_error(&r.x_td, &m.x_t);
+        let x_tilde_raw = reference::tip_error(&r.x_td, &x_t);
         let x_tilde = if project {
             projector * x_tilde_raw
         } else if approaching {
@@ -426,9 +424,9 @@ impl<T: RealField + Copy> Controller<T> {
         let v_int_dot = if columns == 1 {
             (geom.squeeze_dot(omega) * dl_fi.x + geom.squeeze * dl_i.x) * g.kappa
         } else {
-            (basis.apply_dot(omega) * dl_fi + basis.apply * dl_i) * g.kappa
+            (basis.apply_dot_times(omega, &dl_fi) + basis.apply * dl_i) * g.kappa
         };
-        let v_dot = geom.g_dot(omega) * xd_tr + geom.g * xdd_tr + v_int_dot;
+        let v_dot = geom.g_dot_times(omega, &xd_tr) + geom.g * xdd_tr + v_int_dot;
         let qdd_r = reference::reference_joint_accelerations(&jpinv, &jpinv_dot, &v, &v_dot);
 
         // Sliding variable (eq. 29).
@@ -436,7 +434,7 @@ impl<T: RealField + Copy> Controller<T> {
 
         // Regressors (eqs. 35–40).
         let y_d = arm_dynamics_regressors(&trig, &m.q, &m.qd, &qd_r, &qdd_r, gravity);
-        let xdd_or = geom.tip_map_dot(omega) * xd_tr + geom.tip_map * xdd_tr;
+        let xdd_or = geom.tip_map_dot_times(omega, &xd_tr) + geom.tip_map * xdd_tr;
         let y_jod = object_regressor_with(&trig, &geom.p, &xdd_or, gravity);
         let (lam_t, lam_i) = match cfg.feedforward {
             ForceFeedforward::Measured => (lambda_t_hat.max(zero), lambda_i_meas),
@@ -473,10 +471,10 @@ impl<T: RealField + Copy> Controller<T> {
         };
         let terms = torque::TorqueTerms {
             k_p_s: s * g.k_p,
-            arm_dynamics: join(&(y_d[0] * est.theta_d[0]), &(y_d[1] * est.theta_d[1])),
-            object_dynamics: y_jod * est.theta_jod,
-            internal_ff: y_fi * est.theta_fi * y_fi_scale,
-            contact_ff: y_ft.as_ref().map(|y| y * est.theta_ft * lam_t),
+            arm_dynamics: join(&y_d[0].mul(&est.theta_d[0]), &y_d[1].mul(&est.theta_d[1])),
+            object_dynamics: y_jod.mul(&est.theta_jod),
+            internal_ff: y_fi.mul(&est.theta_fi) * y_fi_scale,
+            contact_ff: y_ft.as_ref().map(|y| y.mul(&est.theta_ft) * lam_t),
             internal_fb: torque::internal_feedback(
                 &jhat,
                 &internal_e,
@@ -494,8 +492,9 @@ impl<T: RealField + Copy> Controller<T> {
         }
         let mut saturated = [false; 6];
         for ((t, lim_j), flag) in tau
+            .as_mut_slice()
             .iter_mut()
-            .zip(lim.tau_max.iter())
+            .zip(lim.tau_max.as_slice())
             .zip(saturated.iter_mut())
         {
             if t.abs() > *lim_j {
@@ -566,7 +565,7 @@ impl<T: RealField + Copy> Controller<T> {
             && finite(&est_next.theta_jod)
             && finite(&est_next.theta_ft)
             && finite(&est_next.theta_fi);
-        let estimators_ok = rls_next.theta().iter().all(|v| v.is_finite())
+        let estimators_ok = finite(rls_next.theta())
             && com_next.f_hat.iter().all(finite)
             && vision_next.pose.iter().all(finite);
         if !est_ok || !estimators_ok || !finite(&qdd_r) {
