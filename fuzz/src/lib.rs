@@ -144,6 +144,7 @@ fn base<T: RealField + Copy>(contact: bool) -> (Measurement<T>, Reference<T>) {
             v3(Vector3::new(f1.x, f1.y, tau)),
             v3(Vector3::new(f2.x, f2.y, tau)),
         ],
+        vision_fresh: true,
     };
     let surface = if contact {
         Surface::flat_from_line(c(0.5), c(1.0), c(Y0)).unwrap_or(Surface::None)

@@ -194,6 +194,7 @@ class Controller:
         lambda_td: float,
         surface: _SurfaceLike = None,
         dt: float = 0.001,
+        vision_fresh: bool = True,
     ) -> _FloatArray:
         """One control period; returns the saturated joint torques τ (6,), N·m.
 
@@ -202,7 +203,9 @@ class Controller:
         (2, 3): wrist wrenches each end-effector exerts on the object. ``x_td``, ``xd_td``,
         ``xdd_td`` (3,): desired tip pose, twist, acceleration. ``lambda_id``: desired
         squeeze force, N; ``lambda_td``: desired contact force, N. ``surface``: the known
-        constraint surface. ``dt``: time since the previous call, s.
+        constraint surface. ``dt``: time since the previous call, s. ``vision_fresh``:
+        ``False`` when the camera repeated its last frame (a dropped frame: the vision filter
+        only predicts over it).
 
         Raises ``StepError`` on rejected input (state unchanged), ``ValueError`` for wrong
         shapes or non-finite values, ``TypeError`` for non-real dtypes.
@@ -214,6 +217,7 @@ class Controller:
         *,
         surface: _SurfaceLike = None,
         dt: float = 0.001,
+        vision_fresh: bool = True,
     ) -> _FloatArray:
         """``step`` with the measurement and reference in one contiguous float64 array (47,)
         (``PACKED_INPUTS``; see :meth:`pack`); writes τ into ``out`` (6,) if given and

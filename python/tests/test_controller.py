@@ -501,3 +501,18 @@ def test_the_bindings_cover_every_gain_and_limit_of_the_core():
             expected.add(g)
     assert expected == set(ahpf.GAIN_KEYS)
     assert set(cfg["limits"]) == set(ahpf.Controller().limits)
+
+
+def test_a_frame_flagged_stale_is_not_a_measurement(inputs):
+    """`vision_fresh=False`: the vision filter only predicts, so a wrong repeated pose moves
+    nothing; the same pose as a fresh frame does."""
+    a, b, c = fresh(), fresh(), fresh()
+    for x in (a, b, c):
+        x.step(**inputs)
+    moved = dict(inputs)
+    moved["x_t"] = np.asarray(inputs["x_t"]) + np.array([1e-3, 0.0, 0.0])
+    ta = a.step(**moved, vision_fresh=False)
+    tb = b.step(**inputs, vision_fresh=False)
+    tc = c.step(**moved)
+    assert np.array_equal(ta, tb)  # a stale frame's pose is ignored
+    assert not np.array_equal(ta, tc)  # the same pose, fresh, is used

@@ -26,6 +26,10 @@ pub struct Measurement<T: RealField + Copy> {
     /// Wrist F/T sensors: the wrench `F_ei` that end-effector `i` exerts on the object, in
     /// world axes at the grasp point, `(f_x N, f_y N, τ_z N·m)`.
     pub f_e: [Vector3<T>; 2],
+    /// Whether the vision poses and twists are a new camera frame this period; `false` when
+    /// the camera repeated its last one (a dropped frame): the vision filter then only
+    /// predicts ([`crate::estimators::vision`]). `true` for a camera that delivers every period.
+    pub vision_fresh: bool,
 }
 
 /// The task for one control period: the tip's desired motion and the desired forces.

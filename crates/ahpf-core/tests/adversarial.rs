@@ -336,6 +336,7 @@ impl<T: RealField + Copy> Fixture<T> {
                         x_t: from64(&m.x_t),
                         xd_t: from64(&m.xd_t),
                         f_e: [from64(&m.f_e[0]), from64(&m.f_e[1])],
+                        vision_fresh: true,
                     };
                     let surface = match r.surface {
                         Surface::Flat { point, normal } => Surface::Flat {

@@ -44,6 +44,7 @@ fn paper_measurement<T: RealField + Copy>() -> Measurement<T> {
         xd_t: Vector3::zeros(),
         // Grasp 1 is on the +x side: pushing towards grasp 2 is −x.
         f_e: [v3([-push, half_weight, 0.0]), v3([push, half_weight, 0.0])],
+        vision_fresh: true,
     }
 }
 
@@ -604,6 +605,7 @@ fn wild_inputs<T: RealField + Copy>(rng: &mut Rng) -> (Measurement<T>, Reference
         x_t,
         xd_t,
         f_e,
+        vision_fresh: true,
     };
     (m, r, t(u(1e-4, 1e-2)))
 }

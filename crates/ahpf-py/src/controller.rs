@@ -73,6 +73,7 @@ impl Controller {
             x_t: v3(args::floats::<3>(x_t, "x_t", &[3])?),
             xd_t: v3(args::floats::<3>(xd_t, "xd_t", &[3])?),
             f_e: pair(args::floats::<6>(f_e, "f_e", &[2, 3])?),
+            vision_fresh: true,
         };
         let r = Reference {
             x_td: v3(args::floats::<3>(x_td, "x_td", &[3])?),
@@ -114,7 +115,7 @@ impl Controller {
     /// point); arm 1 first. Returns the saturated joint torques `τ` (6,), N·m.
     ///
     /// Raises `StepError` (a `ValueError`) on rejected input, leaving the state unchanged.
-    #[pyo3(signature = (q, qd, x_e, xd_e, x_t, xd_t, f_e, x_td, xd_td, xdd_td, lambda_id, lambda_td, surface=None, dt=0.001))]
+    #[pyo3(signature = (q, qd, x_e, xd_e, x_t, xd_t, f_e, x_td, xd_td, xdd_td, lambda_id, lambda_td, surface=None, dt=0.001, vision_fresh=true))]
     #[allow(clippy::too_many_arguments)]
     fn step<'py>(
         &mut self,
@@ -133,11 +134,13 @@ impl Controller {
         lambda_td: f64,
         surface: Option<&Bound<'py, PyAny>>,
         dt: f64,
+        vision_fresh: bool,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let (m, r, dt) = Self::inputs(
+        let (mut m, r, dt) = Self::inputs(
             q, qd, x_e, xd_e, x_t, xd_t, f_e, x_td, xd_td, xdd_td, lambda_id, lambda_td, surface,
             dt,
         )?;
+        m.vision_fresh = vision_fresh;
         let ctrl = &self.ctrl;
         let state = &mut self.state;
         let res = errors::guard("Controller.step", || Ok(ctrl.step(state, &m, &r, dt)))?;
@@ -156,7 +159,7 @@ impl Controller {
     /// float64) if given and returns it, else returns a new array. The fast form of `step`:
     /// no per-argument conversion; non-finite inputs are rejected by the core (`StepError`
     /// naming the input).
-    #[pyo3(signature = (inputs, out=None, *, surface=None, dt=0.001))]
+    #[pyo3(signature = (inputs, out=None, *, surface=None, dt=0.001, vision_fresh=true))]
     fn step_packed<'py>(
         &mut self,
         py: Python<'py>,
@@ -164,9 +167,11 @@ impl Controller {
         out: Option<&Bound<'py, PyAny>>,
         surface: Option<&Bound<'py, PyAny>>,
         dt: f64,
+        vision_fresh: bool,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let z = packed_input(inputs)?;
-        let (m, r) = unpack(&z, parse_surface(surface)?);
+        let (mut m, r) = unpack(&z, parse_surface(surface)?);
+        m.vision_fresh = vision_fresh;
         let ctrl = &self.ctrl;
         let state = &mut self.state;
         let res = errors::guard(

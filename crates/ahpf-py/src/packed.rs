@@ -43,6 +43,7 @@ pub fn unpack(
         x_t: v3(24),
         xd_t: v3(27),
         f_e: [v3(30), v3(33)],
+        vision_fresh: true,
     };
     let r = Reference {
         x_td: v3(36),

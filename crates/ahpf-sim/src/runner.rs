@@ -162,7 +162,8 @@ fn v6(a: &[f64; 6]) -> Vector6<f64> {
     Vector6::from_column_slice(a)
 }
 
-/// The controller's measurement from one sensor reading.
+/// The controller's measurement from one sensor reading, the camera's frame flag included
+/// (a repeated frame is only predicted over by the controller's vision filter).
 fn measurement(reading: &Reading) -> Measurement<f64> {
     Measurement {
         q: v6(&reading.q),
@@ -172,6 +173,7 @@ fn measurement(reading: &Reading) -> Measurement<f64> {
         x_t: v3(&reading.x_t),
         xd_t: v3(&reading.xd_t),
         f_e: [v3(&reading.f_e[0]), v3(&reading.f_e[1])],
+        vision_fresh: reading.vision_fresh,
     }
 }
 

@@ -534,6 +534,7 @@ impl Plant {
             x_t: pose_of(&k.r[2], th),
             xd_t: twist_transfer(&k.r[2]) * self.twist,
             f_e: self.f_e,
+            vision_fresh: true,
         }
     }
 
@@ -608,6 +609,7 @@ pub fn measurement_as<T: RealField + Copy>(m: &Measurement<f64>) -> Measurement<
         x_t: c3(&m.x_t),
         xd_t: c3(&m.xd_t),
         f_e: [c3(&m.f_e[0]), c3(&m.f_e[1])],
+        vision_fresh: m.vision_fresh,
     }
 }
 

@@ -51,6 +51,7 @@ mod tests {
             x_t: Vector3::new(0.3, 0.4, 0.0),
             xd_t: Vector3::new(0.25, 0.0, 0.0),
             f_e: [z, z],
+            vision_fresh: true,
         };
         let p = predicted(&m, 0.003);
         assert!((p.x_e[0] - Vector3::new(1.0015, 1.997, 0.106)).amax() < 1e-15);

@@ -191,7 +191,7 @@ impl<T: RealField + Copy> Controller<T> {
             Some(tau) => {
                 let zv = [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t];
                 let v = [m_raw.xd_e[0], m_raw.xd_e[1], m_raw.xd_t];
-                let f = state.vision.updated(&zv, &v, tau, dt);
+                let f = state.vision.updated(&zv, &v, m_raw.vision_fresh, tau, dt);
                 let pose = f.pose;
                 (f, pose)
             }

@@ -396,6 +396,7 @@ pub fn measurement<T: RealField + Copy>(s: &Snapshot, f_e: &[Vector3<f64>; 2]) -
         x_t: from64(&s.tip[0]),
         xd_t: from64(&s.tip[1]),
         f_e: [from64(&f_e[0]), from64(&f_e[1])],
+        vision_fresh: true,
     }
 }
 
