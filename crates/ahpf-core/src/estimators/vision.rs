@@ -97,10 +97,18 @@ mod tests {
         // Stale, with a wildly different pose: pure prediction, 0.1 m/s for 1 ms.
         let far = [Vector3::new(5.0, 5.0, 1.0); 3];
         let s = f.updated(&far, &v, false, 0.02, 1e-3);
-        assert!((s.pose[0] - Vector3::new(1e-4, 0.0, 0.0)).amax() < 1e-15, "{:?}", s.pose);
+        assert!(
+            (s.pose[0] - Vector3::new(1e-4, 0.0, 0.0)).amax() < 1e-15,
+            "{:?}",
+            s.pose
+        );
         // Fresh, bitwise equal to the last frame: corrected towards it (k = dt/(τ + dt)).
         let r = f.updated(&z0, &v, true, 0.02, 1e-3);
         let k = 1e-3 / (0.02 + 1e-3);
-        assert!((r.pose[0].x - 1e-4 * (1.0 - k)).abs() < 1e-15, "{:?}", r.pose);
+        assert!(
+            (r.pose[0].x - 1e-4 * (1.0 - k)).abs() < 1e-15,
+            "{:?}",
+            r.pose
+        );
     }
 }
