@@ -191,5 +191,14 @@ fn the_tare_maneuver_survives_a_camera_up_to_three_periods_late() {
         assert!(r.fault.is_none(), "latency {steps}: {:?}", r.fault);
         let tip = r.metrics.tip_rms_mm.expect("tip");
         assert!(tip <= 0.2, "latency {steps}: tip {tip} mm");
+        // The identification pairs each delayed frame with the wrenches of its instant
+        // (`WrenchDelay`): unpaired, the mass was off by 0.1 / 0.4 / 1.2 % at 1 / 2 / 3 periods.
+        let mass = r.metrics.mass_rls_error_pct.expect("mass");
+        let com = r.metrics.com_rls_error_mm.expect("com");
+        eprintln!("latency {steps}: tip {tip:.4} mm, mass {mass:.4} %, COM {com:.4} mm");
+        assert!(
+            mass <= 0.05 && com <= 0.1,
+            "latency {steps}: mass {mass} %, COM {com} mm"
+        );
     }
 }

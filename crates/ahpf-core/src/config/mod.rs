@@ -128,9 +128,10 @@ impl<T: RealField + Copy> Config<T> {
     }
 }
 
-/// The largest vision latency a configuration accepts, s: beyond it a first-order prediction
-/// is no longer a small correction at these speeds.
-pub const MAX_VISION_LATENCY_S: f64 = 0.05;
+/// The largest vision latency a configuration accepts, s: 10 periods at 1 kHz, what the
+/// identification's wrench ring aligns ([`crate::estimators::latency::MAX_LATENCY_STEPS`]);
+/// beyond it a first-order pose prediction is no longer a small correction at these speeds.
+pub const MAX_VISION_LATENCY_S: f64 = 0.01;
 
 /// Builds and validates a [`Config`].
 #[derive(Clone, Copy, Debug, PartialEq)]

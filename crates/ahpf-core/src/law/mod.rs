@@ -135,6 +135,7 @@ impl<T: RealField + Copy> Controller<T> {
             com: ComEstimator::new(i.com_f_hat),
             rls: RlsEstimator::new(&self.config.rls, &i.inertial),
             vision: VisionFilter::default(),
+            wrench_delay: Default::default(),
             dl_ft: T::zero(),
             dl_fi: z3,
             in_contact: false,
@@ -226,13 +227,31 @@ impl<T: RealField + Copy> Controller<T> {
             None => Vector3::zeros(),
         };
 
-        // Wrist-wrench identification of mass and COM.
+        // Wrist-wrench identification of mass and COM; with a delayed camera, the wrenches of
+        // the instant its frame shows (`estimators::latency::WrenchDelay`).
+        let delayed_camera = cfg.vision_latency_s > zero;
+        let wrench_delay = if delayed_camera {
+            state.wrench_delay.pushed(&m.f_e)
+        } else {
+            state.wrench_delay
+        };
+        let f_rls = if delayed_camera {
+            let steps = (cfg.vision_latency_s / dt).round();
+            let steps = if steps.is_finite() {
+                steps.to_subset().map_or(0, |s: f64| s.max(0.0) as usize)
+            } else {
+                0
+            };
+            wrench_delay.delayed(steps)
+        } else {
+            m.f_e
+        };
         let rls_next = if cfg.runs_rls() {
             let sample = RlsSample {
                 x_t,
                 xd_t: m.xd_t,
                 p_e: [p1, p2],
-                f_e: m.f_e,
+                f_e: f_rls,
                 normal: surf.and_then(|s| cfg.rls.contact_normal(Some(s.normal), s.penetration_m)),
             };
             state.rls.updated(&cfg.rls, &sample, gravity, dt)
@@ -614,6 +633,7 @@ impl<T: RealField + Copy> Controller<T> {
         state.com = com_next;
         state.rls = rls_next;
         state.vision = vision_next;
+        state.wrench_delay = wrench_delay;
         state.dl_ft = dl_ft_c;
         state.dl_fi = dl_fi_c;
         state.in_contact = in_contact;

@@ -156,6 +156,7 @@ pub struct State<T: RealField + Copy> {
     pub(crate) com: ComEstimator<T>,
     pub(crate) rls: RlsEstimator<T>,
     pub(crate) vision: VisionFilter<T>,
+    pub(crate) wrench_delay: crate::estimators::latency::WrenchDelay<T>,
     pub(crate) dl_ft: T,
     pub(crate) dl_fi: Vector3<T>,
     pub(crate) in_contact: bool,
