@@ -14,7 +14,7 @@ use crate::environment;
 use crate::metrics::{self, ExtraMetrics, Metrics};
 use crate::plant::{Plant, PlantConfig, PlantState, SimError};
 use crate::scenario::{Scenario, ScenarioId};
-use crate::sensors::{Reading, SensorConfig, Sensors};
+use crate::sensors::{SensorConfig, Sensors};
 use crate::trace::{Sample, Trace};
 
 /// A surface retraction (contact-loss test): between `t0_s` and `t1_s` the plant's environment
@@ -158,25 +158,6 @@ fn v3(a: &[f64; 3]) -> Vector3<f64> {
     Vector3::new(a[0], a[1], a[2])
 }
 
-fn v6(a: &[f64; 6]) -> Vector6<f64> {
-    Vector6::from_column_slice(a)
-}
-
-/// The controller's measurement from one sensor reading, the camera's frame flag included
-/// (a repeated frame is only predicted over by the controller's vision filter).
-fn measurement(reading: &Reading) -> Measurement<f64> {
-    Measurement {
-        q: v6(&reading.q),
-        qd: v6(&reading.qd),
-        x_e: [v3(&reading.x_e[0]), v3(&reading.x_e[1])],
-        xd_e: [v3(&reading.xd_e[0]), v3(&reading.xd_e[1])],
-        x_t: v3(&reading.x_t),
-        xd_t: v3(&reading.xd_t),
-        f_e: [v3(&reading.f_e[0]), v3(&reading.f_e[1])],
-        vision_fresh: reading.vision_fresh,
-    }
-}
-
 fn xy(a: &[f64; 3]) -> Vector2<f64> {
     Vector2::new(a[0], a[1])
 }
@@ -305,8 +286,7 @@ impl Simulation {
         for _ in 0..n {
             let tp = self.plant.time_s();
             let ps = self.plant.state();
-            let reading = self.sensors.read(tp - self.t0_s, &ps);
-            let meas = measurement(&reading);
+            let meas = self.sensors.read(tp - self.t0_s, &ps);
             let off = plan.offset(tp);
             let reference = Reference {
                 x_td: start + off.x,
@@ -356,8 +336,7 @@ impl Simulation {
             }
         }
         let ps = self.plant.state();
-        let reading = self.sensors.read(t, &ps);
-        let meas = measurement(&reading);
+        let meas = self.sensors.read(t, &ps);
         let sc = &self.opts.scenario;
         let d = sc.desired(t);
         let reference = Reference {

@@ -16,6 +16,9 @@
 
 use std::collections::VecDeque;
 
+use ahpf_core::Measurement;
+use nalgebra::{Vector3, Vector6};
+
 use crate::plant::{PlantState, SimError};
 use crate::rng::Rng;
 
@@ -40,7 +43,7 @@ pub struct SensorConfig {
     /// to read `k − N` (the first state while fewer than `N` reads have happened).
     pub vision_latency_steps: usize,
     /// Half-open time windows `[t0, t1)` (s) with no new vision frame: the last frame is held
-    /// and [`Reading::vision_fresh`] is false.
+    /// and [`Measurement::vision_fresh`] is false.
     pub vision_dropouts: Vec<(f64, f64)>,
     /// Standard deviation of the joint encoder angle noise, rad.
     pub encoder_noise_rad: f64,
@@ -117,30 +120,6 @@ impl SensorConfig {
     }
 }
 
-/// One sample of every sensor, the fields of the controller's `Measurement` as plain arrays
-/// (arm 1 first; poses `(x m, y m, θ rad)`, twists `(m/s, m/s, rad/s)`, wrenches
-/// `(N, N, N·m)` that end-effector `i` exerts on the object, world axes, at the grasp point).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Reading {
-    /// Encoder joint angles, rad.
-    pub q: [f64; 6],
-    /// Joint rates, rad/s.
-    pub qd: [f64; 6],
-    /// Vision end-effector poses.
-    pub x_e: [[f64; 3]; 2],
-    /// Vision end-effector twists.
-    pub xd_e: [[f64; 3]; 2],
-    /// Vision tip pose.
-    pub x_t: [f64; 3],
-    /// Vision tip twist.
-    pub xd_t: [f64; 3],
-    /// Wrist F/T wrenches.
-    pub f_e: [[f64; 3]; 2],
-    /// True when this read delivered a new vision frame, false when the last one was held
-    /// (dropout).
-    pub vision_fresh: bool,
-}
-
 /// One vision frame: poses and twists of EE1, EE2, tip.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Frame {
@@ -200,9 +179,10 @@ impl Sensors {
             .any(|&(t0, t1)| t_s >= t0 && t_s < t1)
     }
 
-    /// Samples every sensor at time `t_s` (s) from the true state `s`. Call once per control
-    /// period.
-    pub fn read(&mut self, t_s: f64, s: &PlantState) -> Reading {
+    /// Samples every sensor at time `t_s` (s) from the true state `s`: the controller's
+    /// [`Measurement`], with [`Measurement::vision_fresh`] false over a dropout. Call once per
+    /// control period.
+    pub fn read(&mut self, t_s: f64, s: &PlantState) -> Measurement<f64> {
         let c = &self.cfg;
         let mut q = s.q;
         let mut qd = s.qd;
@@ -238,14 +218,15 @@ impl Sensors {
                 (f, !dropout)
             }
         };
-        Reading {
-            q,
-            qd,
-            x_e: frame.x_e,
-            xd_e: frame.xd_e,
-            x_t: frame.x_t,
-            xd_t: frame.xd_t,
-            f_e,
+        let v3 = |a: &[f64; 3]| Vector3::from_column_slice(a);
+        Measurement {
+            q: Vector6::from_column_slice(&q),
+            qd: Vector6::from_column_slice(&qd),
+            x_e: [v3(&frame.x_e[0]), v3(&frame.x_e[1])],
+            xd_e: [v3(&frame.xd_e[0]), v3(&frame.xd_e[1])],
+            x_t: v3(&frame.x_t),
+            xd_t: v3(&frame.xd_t),
+            f_e: [v3(&f_e[0]), v3(&f_e[1])],
             vision_fresh: fresh,
         }
     }

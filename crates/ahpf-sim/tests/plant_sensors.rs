@@ -2,8 +2,9 @@
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the state layout
 
+use ahpf_core::Measurement;
 use ahpf_sim::plant::{Plant, PlantConfig, PlantState};
-use ahpf_sim::sensors::{Reading, SensorConfig, Sensors};
+use ahpf_sim::sensors::{SensorConfig, Sensors};
 
 /// A synthetic state whose every field is a distinct function of `k`, so shifts are visible.
 fn synth(base: &PlantState, k: usize) -> PlantState {
@@ -41,14 +42,12 @@ fn states(n: usize) -> Vec<PlantState> {
     (0..n).map(|k| synth(&b, k)).collect()
 }
 
-fn exact(r: &Reading, s: &PlantState) -> bool {
-    r.q == s.q
-        && r.qd == s.qd
-        && r.x_e == s.x_e
-        && r.xd_e == s.xd_e
-        && r.x_t == s.x_t
-        && r.xd_t == s.xd_t
-        && r.f_e == s.f_e
+/// The reading equals the state's exact measurement, field by field (the fresh flag aside).
+fn exact(r: &Measurement<f64>, s: &PlantState) -> bool {
+    Measurement {
+        vision_fresh: r.vision_fresh,
+        ..s.measurement()
+    } == *r
 }
 
 #[test]
@@ -90,8 +89,8 @@ fn noise_statistics_match_the_configured_levels() {
     let mut sens = Sensors::new(cfg.clone()).expect("valid sensors");
     let s = state(3);
     let n = 20_000;
-    let reads: Vec<Reading> = (0..n).map(|k| sens.read(k as f64 * 1e-3, &s)).collect();
-    let check = |name: &str, get: &dyn Fn(&Reading) -> f64, truth: f64, sigma: f64| {
+    let reads: Vec<Measurement<f64>> = (0..n).map(|k| sens.read(k as f64 * 1e-3, &s)).collect();
+    let check = |name: &str, get: &dyn Fn(&Measurement<f64>) -> f64, truth: f64, sigma: f64| {
         let x: Vec<f64> = reads.iter().map(get).collect();
         let (sd, mean) = std_and_mean(&x);
         assert!(
@@ -139,15 +138,16 @@ fn latency_shifts_vision_by_exactly_n_steps() {
     let ss = states(40);
     for (k, s) in ss.iter().enumerate() {
         let r = sens.read(k as f64 * 1e-3, s);
-        let src = &ss[k.saturating_sub(n)];
+        let src = ss[k.saturating_sub(n)].measurement();
+        let now = s.measurement();
         assert_eq!(r.x_e, src.x_e, "step {k}");
         assert_eq!(r.xd_e, src.xd_e);
         assert_eq!(r.x_t, src.x_t);
         assert_eq!(r.xd_t, src.xd_t);
         // Encoders and F/T have no latency.
-        assert_eq!(r.q, s.q);
-        assert_eq!(r.qd, s.qd);
-        assert_eq!(r.f_e, s.f_e);
+        assert_eq!(r.q, now.q);
+        assert_eq!(r.qd, now.qd);
+        assert_eq!(r.f_e, now.f_e);
         assert!(r.vision_fresh);
     }
 }
@@ -163,7 +163,7 @@ fn dropout_holds_the_last_frame() {
     })
     .expect("valid sensors");
     let ss = states(40);
-    let mut last: Option<Reading> = None;
+    let mut last: Option<Measurement<f64>> = None;
     for (k, s) in ss.iter().enumerate() {
         let t = k as f64 * 1e-3;
         let r = sens.read(t, s);
@@ -176,11 +176,15 @@ fn dropout_holds_the_last_frame() {
             assert_eq!(r.xd_t, l.xd_t);
         } else {
             // A fresh frame from two steps ago (velocities are noise-free here).
-            assert_eq!(r.xd_e, ss[k.saturating_sub(2)].xd_e, "step {k}");
+            assert_eq!(
+                r.xd_e,
+                ss[k.saturating_sub(2)].measurement().xd_e,
+                "step {k}"
+            );
             last = Some(r);
         }
         // Encoders keep running through the dropout.
-        assert_eq!(r.q, s.q);
+        assert_eq!(r.q, s.measurement().q);
     }
 }
 

@@ -37,7 +37,9 @@
 //! torques on the two bodies of each joint. Sleeping, CCD and rapier's own contacts are off
 //! (no colliders exist; mass properties are given directly); multibody joint damping is zeroed.
 
+use ahpf_core::Measurement;
 use ahpf_core::surface::Surface;
+use nalgebra::{Vector3, Vector6};
 use rapier2d_f64::prelude::*;
 
 use crate::environment;
@@ -105,6 +107,25 @@ pub struct PlantState {
     pub chain_violation_m: f64,
     /// Closed-chain angle mismatch at the loop-closing joint, rad.
     pub chain_violation_rad: f64,
+}
+
+impl PlantState {
+    /// What exact sensors would read of this state: the controller's [`Measurement`] with no
+    /// noise, bias or latency and a fresh vision frame ([`crate::sensors::Sensors::read`] with
+    /// the default configuration returns exactly this).
+    pub fn measurement(&self) -> Measurement<f64> {
+        let v3 = |a: &[f64; 3]| Vector3::from_column_slice(a);
+        Measurement {
+            q: Vector6::from_column_slice(&self.q),
+            qd: Vector6::from_column_slice(&self.qd),
+            x_e: [v3(&self.x_e[0]), v3(&self.x_e[1])],
+            xd_e: [v3(&self.xd_e[0]), v3(&self.xd_e[1])],
+            x_t: v3(&self.x_t),
+            xd_t: v3(&self.xd_t),
+            f_e: [v3(&self.f_e[0]), v3(&self.f_e[1])],
+            vision_fresh: true,
+        }
+    }
 }
 
 struct ArmHandles {
