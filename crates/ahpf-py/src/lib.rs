@@ -18,6 +18,7 @@ mod errors;
 mod introspect;
 mod montecarlo;
 mod packed;
+mod progress;
 mod run;
 mod scenario;
 mod settings;

@@ -3,10 +3,6 @@
 //! work (progress callbacks, Ctrl-C) while the pool runs. Results are plain dicts and lists
 //! (serde → `pythonize`), identical whatever the thread count or split.
 
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc;
-use std::time::Duration;
-
 use ahpf_sim::bars::{Bars, NAMES};
 use ahpf_sim::montecarlo::{self, McError, Ranges, SweepOptions};
 use ahpf_sim::presets::{Preset, Scheme};
@@ -16,6 +12,7 @@ use pyo3::prelude::*;
 use serde::Deserialize;
 
 use crate::errors;
+use crate::progress;
 use crate::settings::{self, values::Count};
 
 /// A bar set by name (`issue3`, `full-wrench`, `robustness`) or given in full.
@@ -143,61 +140,11 @@ fn run(
         .num_threads(n_threads(threads, total)?)
         .build()
         .map_err(|e| errors::InternalError::new_err(format!("montecarlo: thread pool: {e}")))?;
-    let progress: Option<Py<PyAny>> = progress.filter(|p| !p.is_none()).map(Bound::unbind);
-    let (result, stop) = py.detach(|| {
-        let cancel = AtomicBool::new(false);
-        let (tx, rx) = mpsc::channel::<()>();
-        let mut stop: Option<PyErr> = None;
-        let result = std::thread::scope(|scope| {
-            let worker = scope.spawn(|| {
-                let tx = tx;
-                let tick = || {
-                    // The receiver outlives the pool; a send cannot fail before.
-                    let _ = tx.send(());
-                    !cancel.load(Ordering::Relaxed)
-                };
-                std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    pool.install(|| montecarlo::run_seeds(&ranges, &seeds, &opts, &tick))
-                }))
-            });
-            let mut done = 0usize;
-            loop {
-                let msg = rx.recv_timeout(Duration::from_millis(100));
-                if matches!(msg, Err(mpsc::RecvTimeoutError::Disconnected)) {
-                    break;
-                }
-                Python::attach(|py| {
-                    if stop.is_some() {
-                        return;
-                    }
-                    let r = match (&msg, &progress) {
-                        (Ok(()), Some(cb)) => {
-                            done += 1;
-                            cb.call1(py, (done, total)).map(drop)
-                        }
-                        _ => Ok(()),
-                    }
-                    .and_then(|()| py.check_signals());
-                    if let Err(e) = r {
-                        stop = Some(e);
-                        cancel.store(true, Ordering::Relaxed);
-                    }
-                });
-            }
-            worker.join()
-        });
-        (result, stop)
-    });
-    if let Some(e) = stop {
-        return Err(e);
-    }
-    let panic = |p: Box<dyn std::any::Any + Send>| {
-        errors::InternalError::new_err(format!(
-            "montecarlo: Rust panic: {}",
-            errors::panic_text(p.as_ref())
-        ))
-    };
-    let outcomes = result.map_err(panic)?.map_err(panic)?.map_err(mc_error)?;
+    let outcomes = progress::run_with_progress(py, total, progress, |ticker| {
+        pool.install(|| montecarlo::run_seeds(&ranges, &seeds, &opts, &|| ticker.tick()))
+    })?
+    .map_err(|text| errors::InternalError::new_err(format!("montecarlo: Rust panic: {text}")))?
+    .map_err(mc_error)?;
     Ok(pythonize::pythonize(py, &outcomes)
         .map_err(|e| errors::InternalError::new_err(format!("montecarlo: {e}")))?
         .unbind())

@@ -2,9 +2,6 @@
 //! GIL-side work (progress callbacks, Ctrl-C) while the pool runs.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc;
-use std::time::Duration;
 
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
@@ -12,6 +9,7 @@ use pyo3::types::PyList;
 use rayon::prelude::*;
 
 use crate::errors;
+use crate::progress;
 use crate::run::{Outcome, outcome_py, run_spec};
 use crate::settings::{self, run::RunSettings};
 
@@ -77,66 +75,22 @@ pub fn sweep<'py>(
         .num_threads(n_threads)
         .build()
         .map_err(|e| errors::InternalError::new_err(format!("sweep: thread pool: {e}")))?;
-    let progress: Option<Py<PyAny>> = progress.filter(|p| !p.is_none()).map(Bound::unbind);
     let total = runs.len();
-
-    let (slots, stop) = py.detach(|| {
-        let cancel = AtomicBool::new(false);
-        let (tx, rx) = mpsc::channel::<()>();
-        let mut stop: Option<PyErr> = None;
-        let slots = std::thread::scope(|scope| {
-            let worker = scope.spawn(|| {
-                pool.install(|| {
-                    runs.par_iter()
-                        .map_with(tx, |tx, spec| {
-                            if cancel.load(Ordering::Relaxed) {
-                                return None;
-                            }
-                            let r = run_guarded(spec);
-                            // The receiver outlives the pool; a send cannot fail before.
-                            let _ = tx.send(());
-                            Some(r)
-                        })
-                        .collect::<Vec<Option<Slot>>>()
+    let slots = progress::run_with_progress(py, total, progress, |ticker| {
+        pool.install(|| {
+            runs.par_iter()
+                .map(|spec| {
+                    if ticker.cancelled() {
+                        return None;
+                    }
+                    let r = run_guarded(spec);
+                    ticker.tick();
+                    Some(r)
                 })
-            });
-            let mut done = 0usize;
-            loop {
-                let msg = rx.recv_timeout(Duration::from_millis(100));
-                if matches!(msg, Err(mpsc::RecvTimeoutError::Disconnected)) {
-                    break;
-                }
-                Python::attach(|py| {
-                    if stop.is_some() {
-                        return;
-                    }
-                    let r = match (&msg, &progress) {
-                        (Ok(()), Some(cb)) => {
-                            done += 1;
-                            cb.call1(py, (done, total)).map(drop)
-                        }
-                        _ => Ok(()),
-                    }
-                    .and_then(|()| py.check_signals());
-                    if let Err(e) = r {
-                        stop = Some(e);
-                        cancel.store(true, Ordering::Relaxed);
-                    }
-                });
-            }
-            worker.join()
-        });
-        (slots, stop)
-    });
-    if let Some(e) = stop {
-        return Err(e);
-    }
-    let slots = slots.map_err(|p| {
-        errors::InternalError::new_err(format!(
-            "sweep: Rust panic: {}",
-            errors::panic_text(p.as_ref())
-        ))
-    })?;
+                .collect::<Vec<Option<Slot>>>()
+        })
+    })?
+    .map_err(|text| errors::InternalError::new_err(format!("sweep: Rust panic: {text}")))?;
     let out = PyList::empty(py);
     for (i, slot) in slots.iter().enumerate() {
         match slot {

@@ -3,132 +3,23 @@
 
 use std::time::Instant;
 
-use ahpf_core::grasp::{GraspGeometry, uncontrolled_internal};
 use ahpf_core::law::BoundTimes;
-use ahpf_core::{Config, Controller, Diagnostics, Measurement, Reference, State, StepError};
-use nalgebra::{Vector2, Vector3, Vector6};
+use ahpf_core::{Controller, Diagnostics, Reference, State, StepError};
+use nalgebra::Vector3;
 
 pub use crate::presets::{Preset, Scheme, default_controller_config};
 
+mod options;
+mod sample;
+
+pub use options::{Retraction, RunError, RunOptions, RunResult, SampleSink};
+
 use crate::environment;
-use crate::metrics::{self, ExtraMetrics, Metrics};
-use crate::plant::{Plant, PlantConfig, PlantState, SimError};
-use crate::scenario::{Scenario, ScenarioId};
-use crate::sensors::{SensorConfig, Sensors};
+use crate::metrics;
+use crate::plant::{Plant, PlantState};
+use crate::scenario::ScenarioId;
+use crate::sensors::Sensors;
 use crate::trace::{Sample, Trace};
-
-/// A surface retraction (contact-loss test): between `t0_s` and `t1_s` the plant's environment
-/// moves `distance_m` away from the tip along its normal; the controller is not told.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Retraction {
-    /// Start, s.
-    pub t0_s: f64,
-    /// End, s.
-    pub t1_s: f64,
-    /// How far, m.
-    pub distance_m: f64,
-}
-
-/// Everything a run needs.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RunOptions {
-    /// The scenario.
-    pub scenario: Scenario,
-    /// AHPF or CHPF.
-    pub controller: Scheme,
-    /// The controller configuration (default: [`default_controller_config`] with
-    /// [`Preset::default`]).
-    pub config: Config<f64>,
-    /// The plant (environment is taken from the scenario).
-    pub plant: PlantConfig,
-    /// Sensor model (default: exact).
-    pub sensors: SensorConfig,
-    /// Optional surface retraction.
-    pub retraction: Option<Retraction>,
-}
-
-impl RunOptions {
-    /// The paper scenario with the given controller, the default law
-    /// ([`Preset::FullWrench`]; [`Self::with_gains`] picks another, e.g. the paper's), exact
-    /// sensors.
-    pub fn new(id: ScenarioId, controller: Scheme) -> Result<Self, RunError> {
-        let config =
-            default_controller_config(controller, Preset::default()).map_err(RunError::Config)?;
-        Ok(Self {
-            scenario: Scenario::paper(id),
-            controller,
-            config,
-            plant: PlantConfig::default(),
-            sensors: SensorConfig::default(),
-            retraction: None,
-        })
-    }
-
-    /// The same with another preset.
-    pub fn with_gains(mut self, gains: Preset) -> Result<Self, RunError> {
-        self.config =
-            default_controller_config(self.controller, gains).map_err(RunError::Config)?;
-        Ok(self)
-    }
-}
-
-/// Why a run could not start or continue.
-#[derive(Clone, Debug, PartialEq)]
-pub enum RunError {
-    /// The plant failed.
-    Sim(SimError),
-    /// The controller configuration is invalid.
-    Config(ahpf_core::ConfigError),
-    /// [`Simulation::run_to_end`] after this many steps taken with recording off
-    /// ([`Simulation::set_recording`]): the metrics need every sample.
-    Unrecorded(usize),
-    /// The sample sink failed.
-    Sink(String),
-}
-
-impl std::fmt::Display for RunError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            RunError::Sim(e) => write!(f, "{e}"),
-            RunError::Config(e) => write!(f, "{e}"),
-            RunError::Unrecorded(n) => write!(
-                f,
-                "cannot run to the end: {n} steps were taken with recording off, and the \
-                 metrics need every sample"
-            ),
-            RunError::Sink(e) => write!(f, "trace sink: {e}"),
-        }
-    }
-}
-
-impl std::error::Error for RunError {}
-
-impl From<SimError> for RunError {
-    fn from(e: SimError) -> Self {
-        RunError::Sim(e)
-    }
-}
-
-/// Receives samples while a run goes (e.g. an MCAP writer).
-pub trait SampleSink {
-    /// Called once per control period.
-    fn write(&mut self, sample: &Sample) -> std::io::Result<()>;
-}
-
-/// The result of a whole run.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RunResult {
-    /// Every sample.
-    pub trace: Trace,
-    /// The metrics.
-    pub metrics: Metrics,
-    /// Metrics outside the JSON line.
-    pub extra: ExtraMetrics,
-    /// If the controller faulted out: when and why (the run stops there).
-    pub fault: Option<(f64, StepError)>,
-    /// Per estimate, the time it sat at a projection bound after t = 1 s, s.
-    pub at_bound_after_1s: BoundTimes<f64>,
-}
 
 /// A closed-loop simulation that can be stepped or run to the end.
 pub struct Simulation {
@@ -156,10 +47,6 @@ pub struct Simulation {
 
 fn v3(a: &[f64; 3]) -> Vector3<f64> {
     Vector3::new(a[0], a[1], a[2])
-}
-
-fn xy(a: &[f64; 3]) -> Vector2<f64> {
-    Vector2::new(a[0], a[1])
 }
 
 impl Simulation {
@@ -365,120 +252,6 @@ impl Simulation {
             self.unrecorded += 1;
         }
         Ok(Ok(sample))
-    }
-
-    fn sample(
-        &self,
-        ps: &PlantState,
-        d: &crate::scenario::Desired,
-        meas: &Measurement<f64>,
-        tau: &[f64; 6],
-        diag: &Diagnostics<f64>,
-    ) -> Sample {
-        let sc = &self.opts.scenario;
-        let com = Vector2::new(ps.com[0], ps.com[1]);
-        let (p1, p2, pt) = (xy(&ps.x_e[0]), xy(&ps.x_e[1]), xy(&ps.x_t));
-        let f_true = Vector6::new(
-            ps.f_e[0][0],
-            ps.f_e[0][1],
-            ps.f_e[0][2],
-            ps.f_e[1][0],
-            ps.f_e[1][1],
-            ps.f_e[1][2],
-        );
-        let (lambda_i_true, other) = match GraspGeometry::new(&p1, &p2, &pt, &com) {
-            Some(g) => (
-                g.internal_force(&f_true),
-                uncontrolled_internal(&g, &f_true).norm(),
-            ),
-            None => (f64::NAN, f64::NAN),
-        };
-        let f_meas = Vector6::new(
-            meas.f_e[0].x,
-            meas.f_e[0].y,
-            meas.f_e[0].z,
-            meas.f_e[1].x,
-            meas.f_e[1].y,
-            meas.f_e[1].z,
-        );
-        let lambda_i_meas = ahpf_core::grasp::squeeze_direction(
-            &xy(&[meas.x_e[0].x, meas.x_e[0].y, 0.0]),
-            &xy(&[meas.x_e[1].x, meas.x_e[1].y, 0.0]),
-        )
-        .map_or(f64::NAN, |f| f.dot(&f_meas));
-        let env = self.opts.scenario.surface();
-        let (penetration, normal) = if env.is_free_space() {
-            (0.0, [0.0, 0.0])
-        } else {
-            environment::penetration(&env, [ps.x_t[0], ps.x_t[1]])
-        };
-        let cf = ps.contact_force;
-        let lambda_t_true = (cf[0] * cf[0] + cf[1] * cf[1]).sqrt();
-        let est = self.state.estimates();
-        let third = 1.0 / 3.0;
-        let centroid = [(p1.x + p2.x + pt.x) * third, (p1.y + p2.y + pt.y) * third];
-        let params = &self.opts.plant.params;
-        let mut joints = [[0.0; 2]; 8];
-        for arm in 0..2 {
-            let base = params.base_pos_m[arm];
-            let q = [ps.q[3 * arm], ps.q[3 * arm + 1], ps.q[3 * arm + 2]];
-            let phi = params.link_angles(arm, &q);
-            let mut p = base;
-            joints[4 * arm] = p;
-            for j in 0..3 {
-                p = [
-                    p[0] + params.link_lengths_m[j] * phi[j].cos(),
-                    p[1] + params.link_lengths_m[j] * phi[j].sin(),
-                ];
-                joints[4 * arm + j + 1] = p;
-            }
-        }
-        let mut theta_d = [0.0; 18];
-        for (k, v) in est.theta_d[0]
-            .iter()
-            .chain(est.theta_d[1].iter())
-            .enumerate()
-        {
-            theta_d[k] = *v;
-        }
-        Sample {
-            t_s: ps.t_s - self.t0_s,
-            q: ps.q,
-            qd: ps.qd,
-            tau: *tau,
-            x_t: ps.x_t,
-            x_td: d.x,
-            xd_t: ps.xd_t,
-            xd_td: d.xd,
-            lambda_id: sc.lambda_id_n,
-            lambda_td: if sc.id.has_contact() {
-                sc.lambda_td_n
-            } else {
-                0.0
-            },
-            lambda_i_true,
-            lambda_i_meas,
-            internal_other: other,
-            lambda_t_true,
-            lambda_t_hat: diag.lambda_t_hat,
-            penetration_m: penetration,
-            normal,
-            in_contact: diag.in_contact,
-            com_true: ps.com,
-            centroid_true: centroid,
-            com_eq19: [diag.com_eq19.x, diag.com_eq19.y],
-            com_rls: [diag.com_rls.x, diag.com_rls.y],
-            mass_rls_kg: diag.mass_rls_kg,
-            theta_k: core::array::from_fn(|i| est.theta_k[i]),
-            theta_d,
-            theta_jod: core::array::from_fn(|i| est.theta_jod[i]),
-            theta_ft: core::array::from_fn(|i| est.theta_ft[i]),
-            theta_fi: core::array::from_fn(|i| est.theta_fi[i]),
-            dl_ft: diag.dl_ft,
-            dl_fi: diag.dl_fi,
-            chain_violation_m: ps.chain_violation_m,
-            joints_xy: joints,
-        }
     }
 
     /// Runs from wherever the simulation is (after any [`Self::step`] calls) to the
