@@ -184,8 +184,9 @@ fn bases_are_the_paper_systems() {
     for i in 0..2 {
         let a = Arm3R::paper(i);
         let sign = if i == 0 { 1.0 } else { -1.0 };
-        assert!((a.base.x - sign * x).abs() < 1e-8 && a.base.y == 0.0);
-        assert!((a.base - d.bases[i].position).norm() < 5e-6);
+        // Exact, not the rounded 0.387 342 83 the testbed once used (1.1e-9 m off).
+        assert!((a.base.x - sign * x).abs() < 1e-15 && a.base.y == 0.0);
+        assert_eq!(a.base, d.bases[i].position);
         assert!((a.beta - d.bases[i].beta).abs() < 1e-12);
     }
 }
