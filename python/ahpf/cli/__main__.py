@@ -1,0 +1,7 @@
+"""``python -m ahpf.cli ...`` is the ``ahpf`` command, as ``python -m ahpf``."""
+
+import sys
+
+from . import main
+
+sys.exit(main())
