@@ -21,15 +21,7 @@ use ahpf::sim::trace::Trace;
 /// The noise of the issue: vision 0.1 mm / 1 mrad on poses and 0.5 mm/s (0.5 mrad/s) on
 /// twists, wrist F/T 0.5 N / 0.05 N·m, all white; encoders exact.
 fn noisy(seed: u64) -> SensorConfig {
-    SensorConfig {
-        vision_pos_noise_m: 1e-4,
-        vision_angle_noise_rad: 1e-3,
-        vision_vel_noise: 5e-4,
-        ft_force_noise_n: 0.5,
-        ft_torque_noise_nm: 0.05,
-        seed,
-        ..SensorConfig::default()
-    }
+    SensorConfig::readme_noise(seed)
 }
 
 /// The paper's law: these fault figures are pinned for it (the default law is checked in

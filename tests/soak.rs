@@ -167,15 +167,7 @@ fn soak(gains: Preset) -> Soak {
         .expect("options");
     o.scenario.duration_s = DURATION_S;
     o.scenario.hold_heading_after_s = Some(HOLD_S);
-    o.sensors = SensorConfig {
-        vision_pos_noise_m: 1e-4,
-        vision_angle_noise_rad: 1e-3,
-        vision_vel_noise: 5e-4,
-        ft_force_noise_n: 0.5,
-        ft_torque_noise_nm: 0.05,
-        seed: 1,
-        ..SensorConfig::default()
-    };
+    o.sensors = SensorConfig::readme_noise(1);
     let bounds = *o.config.bounds();
     let tau_max = o.config.limits().tau_max;
     let mut sim = Simulation::new(o).expect("simulation");

@@ -18,14 +18,8 @@ use nalgebra::{Matrix2, Vector2, Vector3};
 /// constant biases (each wrist `(f_x N, f_y N, τ N·m)`, world axes: the simulator's model).
 fn sensors(bias: [[f64; 3]; 2], seed: u64) -> SensorConfig {
     SensorConfig {
-        vision_pos_noise_m: 1e-4,
-        vision_angle_noise_rad: 1e-3,
-        vision_vel_noise: 5e-4,
-        ft_force_noise_n: 0.5,
-        ft_torque_noise_nm: 0.05,
         ft_bias: bias,
-        seed,
-        ..SensorConfig::default()
+        ..SensorConfig::readme_noise(seed)
     }
 }
 
