@@ -675,11 +675,13 @@ fn contact_loss_does_not_wind_up_the_contact_integral() {
 // ---------------------------------------------------------------- (6) raw step
 
 /// The paper's raw step start (the offsets applied at t = 0: 78 mm in S1, 30 mm in S2, S3),
-/// every scenario × both controllers: each run either completes or stops at a typed
-/// `StepError` (the runner applies no torque after it), and no torque it ever commanded is
+/// every scenario × both controllers, pinned to what the paper law does: S1's 78 mm step
+/// asks for a wrist wrench beyond the limit in the first period, so both controllers stop
+/// at 1 ms with the typed `WrenchTooLarge(0)` (the runner applies no torque after it); S2 and
+/// S3 run their 10 s to the end with every value finite. No torque ever commanded is
 /// non-finite or beyond the limit.
 #[test]
-fn the_raw_step_start_survives_or_faults_out_cleanly_and_never_commands_a_non_finite_torque() {
+fn raw_step_start_faults_s1_at_1_ms_and_s2_s3_run_to_the_end() {
     let mut all = Vec::new();
     for id in ScenarioId::ALL {
         for c in [Scheme::Ahpf, Scheme::Chpf] {
@@ -696,16 +698,17 @@ fn the_raw_step_start_survives_or_faults_out_cleanly_and_never_commands_a_non_fi
             .tau_max
             .amax();
         torques_finite_and_limited(&r.trace, tau_max).unwrap_or_else(|e| panic!("{label}: {e}"));
+        let s1 = label.starts_with("S1");
         match r.fault {
-            None => assert_clean(&label, &r),
+            None => {
+                assert!(!s1, "{label}: the 78 mm step no longer faults");
+                assert_clean(&label, &r);
+            }
             Some((t, e)) => {
-                let _: StepError = e;
-                let dt = 1e-3;
-                assert_eq!(
-                    r.trace.len(),
-                    (t / dt).round() as usize,
-                    "{label}: the trace must stop at the fault ({t} s, {e:?})"
-                );
+                assert!(s1, "{label}: faulted at {t} s with {e:?}");
+                assert_eq!(e, StepError::WrenchTooLarge(0), "{label}");
+                assert!((t - 1e-3).abs() < 1e-12, "{label}: fault at {t} s, not 1 ms");
+                assert_eq!(r.trace.len(), 1, "{label}: the trace must stop at the fault");
                 println!("{label}: faulted out cleanly at {t:.3} s with {e:?}: {e}");
             }
         }
