@@ -707,8 +707,15 @@ fn raw_step_start_faults_s1_at_1_ms_and_s2_s3_run_to_the_end() {
             Some((t, e)) => {
                 assert!(s1, "{label}: faulted at {t} s with {e:?}");
                 assert_eq!(e, StepError::WrenchTooLarge(0), "{label}");
-                assert!((t - 1e-3).abs() < 1e-12, "{label}: fault at {t} s, not 1 ms");
-                assert_eq!(r.trace.len(), 1, "{label}: the trace must stop at the fault");
+                assert!(
+                    (t - 1e-3).abs() < 1e-12,
+                    "{label}: fault at {t} s, not 1 ms"
+                );
+                assert_eq!(
+                    r.trace.len(),
+                    1,
+                    "{label}: the trace must stop at the fault"
+                );
                 println!("{label}: faulted out cleanly at {t:.3} s with {e:?}: {e}");
             }
         }

@@ -73,8 +73,8 @@ pub enum RunError {
     Sim(SimError),
     /// The controller configuration is invalid.
     Config(ahpf_core::ConfigError),
-    /// [`Simulation::run_to_end`] after this many steps taken with recording off
-    /// ([`Simulation::set_recording`]): the metrics need every sample.
+    /// [`Simulation::run_to_end`](super::Simulation::run_to_end) after this many steps taken with recording off
+    /// ([`Simulation::set_recording`](super::Simulation::set_recording)): the metrics need every sample.
     Unrecorded(usize),
     /// The sample sink failed.
     Sink(String),
