@@ -147,14 +147,19 @@
 //! parameters; with noisy ones it regularises exactly the directions the motion leaves
 //! unexcited.
 
-use nalgebra::{Matrix2, RealField, SMatrix, SVector, Vector2, Vector3, Vector4, Vector6};
-
-use crate::grasp::{cross2, perp, rot2, wrap_angle as wrap};
+use nalgebra::{RealField, SMatrix, SVector, Vector2, Vector3, Vector4, Vector6};
 
 mod config;
+mod report;
+mod rows;
+mod scale;
 pub mod tare;
 
 pub use config::{BiasFrame, RlsConfig};
+pub use report::{InertialEstimate, RlsStdDevs};
+pub use rows::RlsSample;
+use rows::sample_rows;
+use scale::Scale;
 pub use tare::{TareOffset, TarePlan};
 
 /// Number of identified parameters: `(m, m c_x, m c_y, I_P)` then the two wrists' biases
@@ -167,85 +172,6 @@ pub type RlsTheta<T> = SVector<T, RLS_PARAMS>;
 
 type Cov<T> = SMatrix<T, RLS_PARAMS, RLS_PARAMS>;
 type Rows<T> = SMatrix<T, 3, RLS_PARAMS>;
-
-/// What the RLS has identified, in physical form.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
-pub struct InertialEstimate<T: RealField + Copy> {
-    /// Object mass `m̂_o`, kg.
-    pub mass_kg: T,
-    /// Tip→COM vector in the object frame, m.
-    pub tip_to_com_obj: Vector2<T>,
-    /// Inertia about the COM `Î_o`, kg·m².
-    pub inertia_kgm2: T,
-}
-
-/// One-standard-deviation uncertainties of the estimate: the covariance `P` scaled by the
-/// online long-run residual variance, propagated to physical quantities by the delta method.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RlsStdDevs<T: RealField + Copy> {
-    /// Mass, kg.
-    pub mass_kg: T,
-    /// Tip→COM vector, object frame, m (per component).
-    pub tip_to_com_obj_m: Vector2<T>,
-    /// Inertia about the COM, kg·m².
-    pub inertia_kgm2: T,
-    /// Each wrist's bias `(b_x N, b_y N, τ N·m)`, in the axes of [`BiasFrame`] (object axes
-    /// for `Wrist`).
-    pub bias: [Vector3<T>; 2],
-    /// Every raw parameter, in the units of [`RlsTheta`].
-    pub theta: RlsTheta<T>,
-}
-
-/// One sample of the signals the RLS needs.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RlsSample<T: RealField + Copy> {
-    /// Tip position (m) and object angle (rad): the tip pose from vision.
-    pub x_t: Vector3<T>,
-    /// Tip twist from vision (m/s, rad/s).
-    pub xd_t: Vector3<T>,
-    /// Grasp positions, m.
-    pub p_e: [Vector2<T>; 2],
-    /// Wrist wrenches on the object as measured (bias included) (N, N·m).
-    pub f_e: [Vector3<T>; 2],
-    /// Unit surface normal at the tip when a surface is present (then only the tangential and
-    /// moment rows are used).
-    pub normal: Option<Vector2<T>>,
-}
-
-/// Batch-means state of the residual scale.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Scale<T: RealField + Copy> {
-    /// Sum of each row's normalised residuals in the current block.
-    sums: Vector3<T>,
-    /// Rows counted in the current block (per slot).
-    counts: Vector3<T>,
-    /// Time in the current block, s.
-    block_s: T,
-    /// Long-run variance in noise units (1: the assumed noise levels are right).
-    var: T,
-    /// Running mean of the unbiased log block variances.
-    log_var: T,
-    /// Blocks averaged so far (0: `var` is the start value 1).
-    blocks: T,
-}
-
-/// Blocks the residual scale averages over.
-const SCALE_MEMORY_BLOCKS: f64 = 100.0;
-
-/// `E ln χ²₁ = ψ(1/2) + ln 2 = −γ − ln 2`.
-const LOG_CHI2_1: f64 = -1.270_362_845_461_478;
-
-/// Floor of the residual scale (noise at 1/1000 of the assumed level): exact sensors then
-/// weigh the prior 10⁶ times less than noisy ones, without overflowing `P`. In f32 the floor
-/// is raised to `10⁴ ε` (about 1.2e-3): unidentifiable directions then hold `P ≈ P₀/s²`, and
-/// a larger spread between those and the identified ones would drown the latter in rounding.
-const MIN_SCALE: f64 = 1.0e-6;
-
-/// The floor for the scalar type `T`: `max(MIN_SCALE, 10⁴ ε)`.
-fn min_scale<T: RealField + Copy>() -> T {
-    T::from_subset(&MIN_SCALE).max(T::default_epsilon() * T::from_subset(&1.0e4))
-}
 
 /// State of the RLS identification. Equality compares the identification state, not the
 /// reporting bounds set by [`RlsEstimator::projected`].
@@ -293,7 +219,6 @@ impl<T: RealField + Copy> PartialEq for RlsEstimator<T> {
             && self.bias_frame == o.bias_frame
     }
 }
-
 impl<T: RealField + Copy> RlsEstimator<T> {
     /// Starts from a guess of the mass (kg), tip→COM vector (object frame, m) and inertia
     /// about the COM (kg·m²), and zero biases.
@@ -369,181 +294,6 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         self.theta.fixed_rows::<6>(4).into_owned()
     }
 
-    /// The current estimate in physical form. If the identified mass is not positive the
-    /// COM is reported at the tip.
-    pub fn estimate(&self) -> InertialEstimate<T> {
-        let th = self.payload_reported();
-        let m = th.x;
-        let mc = Vector2::new(th.y, th.z);
-        let c = if m > T::zero() {
-            mc / m
-        } else {
-            Vector2::zeros()
-        };
-        InertialEstimate {
-            mass_kg: m,
-            tip_to_com_obj: c,
-            inertia_kgm2: th.w - m * c.norm_squared(),
-        }
-    }
-
-    /// The bias axes' rotation at the last sample: identity for world-fixed biases, `R(θ)`
-    /// for wrist-fixed ones.
-    fn bias_rotation(&self) -> Matrix2<T> {
-        match (self.bias_frame, self.prev) {
-            (BiasFrame::Wrist, Some(p)) => rot2(p.x_t.z),
-            _ => Matrix2::identity(),
-        }
-    }
-
-    /// The estimated bias of each wrist sensor `(N, N, N·m)`, in world axes at the last
-    /// sample's heading: subtract it from the measured wrenches.
-    pub fn bias_wrenches(&self) -> [Vector3<T>; 2] {
-        let b = self.biases();
-        let rm = self.bias_rotation();
-        let f1 = rm * Vector2::new(b.x, b.y);
-        let f2 = rm * Vector2::new(b.w, b.a);
-        [Vector3::new(f1.x, f1.y, b.z), Vector3::new(f2.x, f2.y, b.b)]
-    }
-
-    /// The measured wrenches with the estimated biases removed (N, N·m).
-    pub fn unbiased(&self, f_e: &[Vector3<T>; 2]) -> [Vector3<T>; 2] {
-        let [b1, b2] = self.bias_wrenches();
-        let [f1, f2] = *f_e;
-        [f1 - b1, f2 - b2]
-    }
-
-    /// The reported covariance `σ²_LR P` of `θ`, widened by `ν/(ν − 2)` for the `ν` blocks
-    /// behind `σ²_LR` (the variance of a Student t with ν degrees of freedom; ×3 below four
-    /// blocks): a scale estimated from few blocks would otherwise understate the error.
-    fn reported_cov(&self) -> Cov<T> {
-        let nu = self.scale.blocks;
-        let two = T::from_subset(&2.0);
-        let three = T::from_subset(&3.0);
-        let widen = if nu > T::from_subset(&4.0) {
-            nu / (nu - two)
-        } else if nu > T::zero() {
-            three
-        } else {
-            T::one()
-        };
-        self.cov * (self.scale.var.max(T::zero()) * widen)
-    }
-
-    /// One standard deviation of `gᵀθ` under the reported covariance.
-    fn std_along(&self, g: &RlsTheta<T>) -> T {
-        g.dot(&(self.reported_cov() * g)).max(T::zero()).sqrt()
-    }
-
-    /// One-standard-deviation uncertainty of every estimate (see [`RlsStdDevs`]). With a
-    /// mass at or below 1 g the COM and inertia uncertainties are computed at 1 g (huge).
-    pub fn std_devs(&self) -> RlsStdDevs<T> {
-        let pc = self.reported_cov();
-        let diag = pc.diagonal().map(|v| v.max(T::zero()).sqrt());
-        let th = self.payload_reported();
-        let m = th.x.max(T::from_subset(&1.0e-3));
-        let (mcx, mcy) = (th.y, th.z);
-        let z = T::zero();
-        let grad = |g: [T; 4]| {
-            let mut v = RlsTheta::zeros();
-            v.fixed_rows_mut::<4>(0).copy_from_slice(&g);
-            v
-        };
-        let m2 = m * m;
-        let gx = grad([-mcx / m2, T::one() / m, z, z]);
-        let gy = grad([-mcy / m2, z, T::one() / m, z]);
-        let two = T::from_subset(&2.0);
-        let gi = grad([
-            (mcx * mcx + mcy * mcy) / m2,
-            -two * mcx / m,
-            -two * mcy / m,
-            T::one(),
-        ]);
-        let b = diag.fixed_rows::<6>(4).into_owned();
-        RlsStdDevs {
-            mass_kg: diag.fixed_rows::<1>(0).x,
-            tip_to_com_obj_m: Vector2::new(self.std_along(&gx), self.std_along(&gy)),
-            inertia_kgm2: self.std_along(&gi),
-            bias: [Vector3::new(b.x, b.y, b.z), Vector3::new(b.w, b.a, b.b)],
-            theta: diag,
-        }
-    }
-
-    /// One standard deviation (N) of the bias-corrected contact-force estimate
-    /// `λ̂_t = −n·(f₁ + f₂ − b̂₁ − b̂₂ + m̂ g⃗)` due to the uncertainty of `m̂` and of the
-    /// force biases (their correlation included), for the unit normal `n` and gravity `g`
-    /// (m/s², typical 9.81). The wrench noise of the sample itself is not included.
-    pub fn contact_force_std(&self, normal: &Vector2<T>, gravity: T) -> T {
-        let tn = self.bias_rotation().transpose() * normal;
-        let z = T::zero();
-        let g = RlsTheta::from_column_slice(&[
-            gravity * normal.y,
-            z,
-            z,
-            z,
-            tn.x,
-            tn.y,
-            z,
-            tn.x,
-            tn.y,
-            z,
-        ]);
-        self.std_along(&g)
-    }
-
-    /// One standard deviation (N) of one sample of the bias-corrected contact-force estimate:
-    /// [`Self::contact_force_std`] and the sample's own wrist-force noise along the normal,
-    /// `force_noise_n` (both wrists) times the online residual scale. The error bound to put
-    /// on a raw `λ̂_t`; a filtered `λ̂_t` keeps the first part and loses most of the second.
-    pub fn contact_force_sample_std(
-        &self,
-        cfg: &RlsConfig<T>,
-        normal: &Vector2<T>,
-        gravity: T,
-    ) -> T {
-        let e = self.contact_force_std(normal, gravity);
-        let n2 = normal.norm_squared();
-        let w = cfg.force_noise_n * cfg.force_noise_n * n2 * self.scale.var.max(T::zero());
-        (e * e + w).sqrt()
-    }
-
-    /// The estimator with its reported payload projected onto `m ∈ [m_lo, m_hi]` (kg) and a
-    /// tip→COM distance of at most `max_c_m` (m); the first-moment entries are rescaled to
-    /// keep the identified COM direction. Only what [`Self::estimate`] and
-    /// [`Self::com_world`] report is projected: the fit's own `θ` ([`Self::theta`]) is
-    /// kept, since moving it without its covariance would make the next innovations fight
-    /// the projection (with ten parameters the first samples' posterior mean is often far
-    /// outside the bounds for a few milliseconds). Biases and covariance are unchanged.
-    pub fn projected(&self, m_lo: T, m_hi: T, max_c_m: T) -> Self {
-        let mut next = *self;
-        next.bounds = Some((m_lo, m_hi, max_c_m));
-        next
-    }
-
-    /// The payload `(m, m c_x, m c_y, I_P)` as reported: projected onto the bounds of the
-    /// last [`Self::projected`] call, if any.
-    fn payload_reported(&self) -> Vector4<T> {
-        let th = self.payload();
-        let Some((m_lo, m_hi, max_c_m)) = self.bounds else {
-            return th;
-        };
-        let m = th.x.max(m_lo).min(m_hi);
-        let mc = Vector2::new(th.y, th.z);
-        let c_norm = mc.norm() / m;
-        let mc = if c_norm > max_c_m {
-            mc * (max_c_m / c_norm)
-        } else {
-            mc
-        };
-        Vector4::new(m, mc.x, mc.y, th.w)
-    }
-
-    /// Estimated COM in world coordinates, m, for tip pose `x_t`.
-    pub fn com_world(&self, x_t: &Vector3<T>) -> Vector2<T> {
-        let e = self.estimate();
-        Vector2::new(x_t.x, x_t.y) + rot2(x_t.z) * e.tip_to_com_obj
-    }
-
     /// The state after one sample, without mutating `self` (the caller commits it).
     pub fn updated(&self, cfg: &RlsConfig<T>, s: &RlsSample<T>, gravity: T, dt: T) -> Self {
         let mut next = *self;
@@ -563,108 +313,10 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             }
             None => (acc, acc.z),
         };
-        let theta = s.x_t.z - wrap(s.x_t.z - p.x_t.z) * half;
-        let a = Vector2::new(acc.x, acc.y + gravity); // a_P − g⃗
+        let (rows, ys) = sample_rows(cfg, &p, s, &acc, omega, alpha, gravity, dt);
+        let contact = s.normal.is_some();
         let z = T::zero();
         let one = T::one();
-        let two = T::from_subset(&2.0);
-        let w2 = omega * omega;
-        // Force rows: [a, (αS − ω²I) R, 0], with R = R(θ) = [[c, −s], [s, c]] expanded.
-        let (sn, cs) = theta.sin_cos();
-        let b00 = -w2 * cs - alpha * sn;
-        let b01 = w2 * sn - alpha * cs;
-        let b10 = alpha * cs - w2 * sn;
-        let b11 = -alpha * sn - w2 * cs;
-        // Moment row: [0, (Rᵀ(a_y, −a_x))ᵀ, α].
-        let mrow = rot2(theta).transpose() * Vector2::new(a.y, -a.x);
-        // Bias columns: M b_i in the force rows, r_i × (M b_i) + τ_i in the moment row.
-        let rm = match cfg.bias_frame {
-            BiasFrame::World => Matrix2::identity(),
-            BiasFrame::Wrist => rot2(theta),
-        };
-        let lever = |i: usize| -> Vector2<T> {
-            let (pp, sp) = match i {
-                0 => (p.p_e[0], s.p_e[0]),
-                _ => (p.p_e[1], s.p_e[1]),
-            };
-            let r = (pp + sp - Vector2::new(p.x_t.x + s.x_t.x, p.x_t.y + s.x_t.y)) * half;
-            // r × (M b) = (−r_y, r_x) · (M b).
-            rm.transpose() * Vector2::new(-r.y, r.x)
-        };
-        let (l1, l2) = (lever(0), lever(1));
-        #[rustfmt::skip]
-        let h = Rows::<T>::from_row_slice(&[
-            a.x, b00, b01, z, rm.m11, rm.m12, z, rm.m11, rm.m12, z,
-            a.y, b10, b11, z, rm.m21, rm.m22, z, rm.m21, rm.m22, z,
-            z, mrow.x, mrow.y, alpha, l1.x, l1.y, one, l2.x, l2.y, one,
-        ]);
-        let (yp, yc) = (measured(&p), measured(s));
-        // The wrench at the interval's middle: the mean of its two ends for instantaneous
-        // samples, weighted towards the newer one for samples delayed by `wrench_delay_s`.
-        let delay = cfg.wrench_delay_s;
-        let wn = (half + delay / dt).min(one);
-        let mid = |a: T, b: T| {
-            if delay > z {
-                a * (one - wn) + b * wn
-            } else {
-                (a + b) * half
-            }
-        };
-        let moment = mid(yp.z, yc.z);
-        let contact = s.normal.is_some();
-        let (sf, sm) = (cfg.force_noise_n, cfg.moment_noise_nm);
-        // Decorrelated moment row (GLS): the moment about the tip carries the lever-arm moment
-        // of the wrist force noise, correlated with the force rows; removing its regression on
-        // them leaves the moment about the grasp midpoint (free space) or its tangential
-        // analogue (contact), with the residual variance below.
-        let tip_sum = Vector2::new(p.x_t.x + s.x_t.x, p.x_t.y + s.x_t.y);
-        let [p1p, p2p] = p.p_e;
-        let [p1c, p2c] = s.p_e;
-        let (r1, r2) = ((p1p + p1c - tip_sum) * half, (p2p + p2c - tip_sum) * half);
-        let rbar = (r1 + r2) * half;
-        let sw2 = sf * sf * half;
-        let st2 = cfg.torque_noise_nm * cfg.torque_noise_nm;
-        let (rows, ys) = match s.normal {
-            Some(n) => {
-                // Each sample's force on its own tangent: the normal force cancels exactly.
-                let tc = perp(&n);
-                let tp = p.normal.map_or(tc, |np| perp(&np));
-                let y_t = mid(
-                    tp.dot(&Vector2::new(yp.x, yp.y)),
-                    tc.dot(&Vector2::new(yc.x, yc.y)),
-                );
-                let tm = (tp + tc) * half;
-                let h_t = h.row(0) * tm.x + h.row(1) * tm.y;
-                let (h_m, y_m, s_m) = if cfg.decorrelate_moment {
-                    let beta = cross2(&rbar, &tm);
-                    let var =
-                        st2 + sw2 * (r1.norm_squared() + r2.norm_squared() - beta * beta * two);
-                    (h.row(2) - h_t * beta, moment - y_t * beta, var.sqrt())
-                } else {
-                    (h.row(2).into_owned(), moment, sm)
-                };
-                let mut rows = Rows::<T>::zeros();
-                rows.set_row(0, &(h_t / sf));
-                rows.set_row(1, &(h_m / s_m));
-                (rows, Vector3::new(y_t / sf, y_m / s_m, z))
-            }
-            None => {
-                let (fx, fy) = (mid(yp.x, yc.x), mid(yp.y, yc.y));
-                let (h_m, y_m, s_m) = if cfg.decorrelate_moment {
-                    let var = st2 + sw2 * (r1 - r2).norm_squared() * half;
-                    (
-                        h.row(2) - h.row(1) * rbar.x + h.row(0) * rbar.y,
-                        moment - (rbar.x * fy - rbar.y * fx),
-                        var.sqrt(),
-                    )
-                } else {
-                    (h.row(2).into_owned(), moment, sm)
-                };
-                let mut rows = h / sf;
-                rows.set_row(2, &(h_m / s_m));
-                (rows, Vector3::new(fx / sf, fy / sf, y_m / s_m))
-            }
-        };
         // Same first-order low-pass on both sides, restarted when the row set changes.
         // A sample whose rows overflow (wild rates or a tiny dt) restarts the filters instead
         // of leaving a non-finite state.
@@ -718,32 +370,6 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         next
     }
 
-    /// The excitation gate (see [`RlsConfig::excitation_snr`]): updates the filtered
-    /// acceleration and its running mean squares, and returns the factors (1 or 0) for the
-    /// linear and the angular acceleration in the regressor.
-    fn excitation_gate(&mut self, cfg: &RlsConfig<T>, snr: T, acc: &Vector3<T>, dt: T) -> (T, T) {
-        let one = T::one();
-        let two = T::from_subset(&2.0);
-        let k = dt / (cfg.filter_tau_s + dt);
-        self.acc_filt += (acc - self.acc_filt) * k;
-        let f = self.acc_filt;
-        if !f.iter().all(|v| v.is_finite()) {
-            self.acc_filt = Vector3::zeros();
-            self.acc_ms = Vector2::zeros();
-            return (T::zero(), T::zero());
-        }
-        let kw = dt / (cfg.scale_block_s + dt);
-        let sq = Vector2::new(f.x * f.x + f.y * f.y, f.z * f.z);
-        self.acc_ms += (sq - self.acc_ms) * kw;
-        // Variance of the differenced white velocity noise σ_v after the filter:
-        // 2 σ_v² k² / ((2 − k) dt²) per component.
-        let sv = cfg.vision_velocity_noise;
-        let floor = two * sv * sv * k * k / ((two - k) * dt * dt);
-        let thr = snr * snr * floor;
-        let on = |ms: T, comps: T| if ms > thr * comps { one } else { T::zero() };
-        (on(self.acc_ms.x, two), on(self.acc_ms.y, one))
-    }
-
     /// Empties the row filters: the next sample starts them again.
     fn restart_filters(&mut self) {
         self.h_filt = Rows::zeros();
@@ -788,49 +414,6 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         }
     }
 
-    /// Batch means of the normalised residuals (module doc).
-    fn scale_update(&mut self, cfg: &RlsConfig<T>, resid: &Vector3<T>, used: &Vector3<T>, dt: T) {
-        let sc = &mut self.scale;
-        sc.sums += resid;
-        sc.counts += used;
-        sc.block_s += dt;
-        if sc.block_s < cfg.scale_block_s {
-            return;
-        }
-        // Each row's block variance is σ²_LR χ²₁; the rows' noises are strongly correlated
-        // (the lever-arm moment of the force noise), so each row's log is unbiased on its
-        // own (E ln χ²₁ = ψ(1/2) + ln 2) and the logs are averaged.
-        // A block of n samples of the filter's AR(1) noise (ρ = τ/(τ + dt)) holds the
-        // fraction 1 − 2ρ(1 − ρⁿ)/(n(1 − ρ²)) of its long-run variance: divided out.
-        let min = min_scale::<T>();
-        let rho = cfg.filter_tau_s / (cfg.filter_tau_s + dt);
-        let mut total = T::zero();
-        let mut slots = T::zero();
-        for (s, n) in sc.sums.iter().zip(sc.counts.iter()) {
-            if *n > T::zero() {
-                let two = T::from_subset(&2.0);
-                let kept = T::one()
-                    - two * rho * (T::one() - rho.powf(*n)) / (*n * (T::one() - rho * rho));
-                let kept = kept.max(T::from_subset(&0.1));
-                total += (*s * *s / (*n * kept)).max(min).ln() - T::from_subset(&LOG_CHI2_1);
-                slots += T::one();
-            }
-        }
-        let old = sc.var;
-        if slots > T::zero() && total.is_finite() {
-            let lv = total / slots;
-            let cap = T::from_subset(&SCALE_MEMORY_BLOCKS);
-            sc.blocks = (sc.blocks + T::one()).min(cap);
-            sc.log_var += (lv - sc.log_var) / sc.blocks;
-            sc.var = sc.log_var.exp().max(min);
-        }
-        sc.sums = Vector3::zeros();
-        sc.counts = Vector3::zeros();
-        sc.block_s = T::zero();
-        let new = self.scale.var;
-        self.reweight_prior(new - old);
-    }
-
     /// The prior's weight follows the residual scale: in assumed-noise units the information
     /// is `s² P₀⁻¹ + Σ h hᵀ`, so a change `δ = s²_new − s²_old` adds `δ P₀⁻¹`, applied as one
     /// pseudo-measurement `θ_i = θ₀_i` of weight `δ / P₀_ii` per parameter (Sherman–Morrison;
@@ -867,16 +450,4 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             }
         }
     }
-}
-
-/// The measured side of one sample: `(f₁ + f₂, τ₁ + τ₂ + r₁×f₁ + r₂×f₂)`, with `r_i` the
-/// tip→grasp vectors (N, N, N·m).
-fn measured<T: RealField + Copy>(s: &RlsSample<T>) -> Vector3<T> {
-    let [f1, f2] = s.f_e;
-    let p_t = Vector2::new(s.x_t.x, s.x_t.y);
-    let moment = f1.z
-        + f2.z
-        + cross2(&(s.p_e[0] - p_t), &Vector2::new(f1.x, f1.y))
-        + cross2(&(s.p_e[1] - p_t), &Vector2::new(f2.x, f2.y));
-    Vector3::new(f1.x + f2.x, f1.y + f2.y, moment)
 }

@@ -1,0 +1,87 @@
+//! The sensing end of a step: the vision pose filter and the wrist-wrench identification
+//! (with a delayed camera, on the wrenches of the instant its frame shows).
+
+use nalgebra::{RealField, Vector2, Vector3};
+
+use crate::estimators::latency::WrenchDelay;
+use crate::estimators::rls::RlsSample;
+use crate::estimators::{RlsEstimator, VisionFilter};
+use crate::surface::SurfacePoint;
+use crate::types::Measurement;
+
+use super::{Controller, State};
+
+impl<T: RealField + Copy> Controller<T> {
+    /// The vision filter after this measurement and the poses `x_e1, x_e2, x_t` everything
+    /// downstream reads (the filtered ones, or the measured ones without a filter).
+    #[inline(always)]
+    pub(super) fn filtered_poses(
+        &self,
+        state: &State<T>,
+        m_raw: &Measurement<T>,
+        dt: T,
+    ) -> (VisionFilter<T>, [Vector3<T>; 3]) {
+        // Vision pose filter (see `estimators::vision`); everything below reads the filtered
+        // poses `x_e1, x_e2, x_t` (the rest of the measurement is used as given, not copied).
+        match self.config.vision_filter_tau_s {
+            Some(tau) => {
+                let zv = [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t];
+                let v = [m_raw.xd_e[0], m_raw.xd_e[1], m_raw.xd_t];
+                let f = state.vision.updated(&zv, &v, m_raw.vision_fresh, tau, dt);
+                let pose = f.pose;
+                (f, pose)
+            }
+            None => (state.vision, [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t]),
+        }
+    }
+
+    /// The RLS after this sample, projected onto the configured bounds, and the wrench ring
+    /// after it (`None` without a delayed camera).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(super) fn identify(
+        &self,
+        state: &State<T>,
+        m: &Measurement<T>,
+        x_t: Vector3<T>,
+        p1: Vector2<T>,
+        p2: Vector2<T>,
+        surf: Option<SurfacePoint<T>>,
+        dt: T,
+    ) -> (Option<WrenchDelay<T>>, RlsEstimator<T>) {
+        let cfg = &self.config;
+        let zero = T::zero();
+        let gravity = cfg.gravity;
+        // Wrist-wrench identification of mass and COM; with a delayed camera, the wrenches of
+        // the instant its frame shows (`estimators::latency::WrenchDelay`).
+        // (Only with a delayed camera: the ring is 0.5 KB, and copying it every cycle costs
+        // ~1 500 instructions on a Cortex-M7.)
+        let wrench_delay = (cfg.vision_latency_s > zero).then(|| state.wrench_delay.pushed(&m.f_e));
+        let f_rls = if let Some(ring) = &wrench_delay {
+            let steps = (cfg.vision_latency_s / dt).round();
+            let steps = if steps.is_finite() {
+                steps.to_subset().map_or(0, |s: f64| s.max(0.0) as usize)
+            } else {
+                0
+            };
+            ring.delayed(steps)
+        } else {
+            m.f_e
+        };
+        let rls_next = if cfg.runs_rls() {
+            let sample = RlsSample {
+                x_t,
+                xd_t: m.xd_t,
+                p_e: [p1, p2],
+                f_e: f_rls,
+                normal: surf.and_then(|s| cfg.rls.contact_normal(Some(s.normal), s.penetration_m)),
+            };
+            state.rls.updated(&cfg.rls, &sample, gravity, dt)
+        } else {
+            state.rls
+        };
+        let (mlo, mhi) = cfg.bounds.mass_kg;
+        let rls_next = rls_next.projected(mlo, mhi, cfg.bounds.max_tip_to_com_m);
+        (wrench_delay, rls_next)
+    }
+}
