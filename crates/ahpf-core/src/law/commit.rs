@@ -6,7 +6,7 @@ use nalgebra::{Matrix3, RealField, Vector2, Vector3, Vector6};
 
 use crate::estimators::latency::WrenchDelay;
 use crate::estimators::rls::InertialEstimate;
-use crate::estimators::{ComEstimator, RlsEstimator, VisionFilter};
+use crate::estimators::{ComEstimator, VisionFilter};
 use crate::surface::SurfacePoint;
 use crate::types::Command;
 
@@ -60,8 +60,6 @@ pub(super) struct Outcome<T: RealField + Copy> {
     pub(super) est_next: Estimates<T>,
     /// The eq. 19 estimator after the step.
     pub(super) com_next: ComEstimator<T>,
-    /// The RLS after the step.
-    pub(super) rls_next: RlsEstimator<T>,
     /// The vision filter after the step.
     pub(super) vision_next: VisionFilter<T>,
     /// The wrench ring after the step (delayed camera only).
@@ -105,7 +103,6 @@ impl<T: RealField + Copy> Outcome<T> {
             at_bound,
             est_next,
             com_next,
-            rls_next,
             vision_next,
             wrench_delay,
             approach_m,
@@ -154,7 +151,6 @@ impl<T: RealField + Copy> Outcome<T> {
         };
         state.est = est_next;
         state.com = com_next;
-        state.rls = rls_next;
         state.vision = vision_next;
         if let Some(ring) = wrench_delay {
             state.wrench_delay = ring;

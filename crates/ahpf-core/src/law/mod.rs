@@ -52,7 +52,8 @@ pub(crate) fn xy<T: RealField + Copy>(v: &Vector3<T>) -> Vector2<T> {
 pub(crate) fn finite<T: RealField + Copy, const N: usize>(v: &SVector<T, N>) -> bool {
     // Over the plain array: nalgebra's strided iterator costs several times more here.
     let [a] = &v.data.0;
-    a.iter().all(|x| x.is_finite())
+    // No short-circuit: the test vectorises.
+    a.iter().fold(true, |ok, x| ok & x.is_finite())
 }
 
 #[inline]

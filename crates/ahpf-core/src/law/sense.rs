@@ -3,9 +3,9 @@
 
 use nalgebra::{RealField, Vector2, Vector3};
 
+use crate::estimators::VisionFilter;
 use crate::estimators::latency::WrenchDelay;
 use crate::estimators::rls::RlsSample;
-use crate::estimators::{RlsEstimator, VisionFilter};
 use crate::surface::SurfacePoint;
 use crate::types::Measurement;
 
@@ -35,20 +35,21 @@ impl<T: RealField + Copy> Controller<T> {
         }
     }
 
-    /// The RLS after this sample, projected onto the configured bounds, and the wrench ring
-    /// after it (`None` without a delayed camera).
+    /// Updates the RLS in `state` in place with this sample and projects its report onto the
+    /// configured bounds (the caller puts the saved RLS back if the step fails); returns the
+    /// wrench ring after the sample (`None` without a delayed camera).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub(super) fn identify(
         &self,
-        state: &State<T>,
+        state: &mut State<T>,
         m: &Measurement<T>,
         x_t: Vector3<T>,
         p1: Vector2<T>,
         p2: Vector2<T>,
         surf: Option<SurfacePoint<T>>,
         dt: T,
-    ) -> (Option<WrenchDelay<T>>, RlsEstimator<T>) {
+    ) -> Option<WrenchDelay<T>> {
         let cfg = &self.config;
         let zero = T::zero();
         let gravity = cfg.gravity;
@@ -68,7 +69,7 @@ impl<T: RealField + Copy> Controller<T> {
         } else {
             m.f_e
         };
-        let rls_next = if cfg.runs_rls() {
+        if cfg.runs_rls() {
             let sample = RlsSample {
                 x_t,
                 xd_t: m.xd_t,
@@ -76,12 +77,10 @@ impl<T: RealField + Copy> Controller<T> {
                 f_e: f_rls,
                 normal: surf.and_then(|s| cfg.rls.contact_normal(Some(s.normal), s.penetration_m)),
             };
-            state.rls.updated(&cfg.rls, &sample, gravity, dt)
-        } else {
-            state.rls
-        };
+            state.rls.update(&cfg.rls, &sample, gravity, dt);
+        }
         let (mlo, mhi) = cfg.bounds.mass_kg;
-        let rls_next = rls_next.projected(mlo, mhi, cfg.bounds.max_tip_to_com_m);
-        (wrench_delay, rls_next)
+        state.rls.project(mlo, mhi, cfg.bounds.max_tip_to_com_m);
+        wrench_delay
     }
 }

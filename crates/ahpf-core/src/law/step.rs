@@ -36,6 +36,28 @@ impl<T: RealField + Copy> Controller<T> {
         lambda_id: &Vector3<T>,
         dt: T,
     ) -> Result<Command<T>, StepError> {
+        // The RLS is updated in place early in the step (everything after it reads it); a
+        // step that fails later puts the saved copy back, so an error leaves `state` as it
+        // was. (One copy of its ~0.8 KB instead of building, returning and committing a
+        // candidate: three.)
+        let saved = state.rls;
+        let out = self.run_step(state, m_raw, r, lambda_id, dt);
+        if out.is_err() {
+            state.rls = saved;
+        }
+        out
+    }
+
+    /// [`Self::step_with_internal`] without the restore of the RLS on failure.
+    #[inline(always)]
+    fn run_step(
+        &self,
+        state: &mut State<T>,
+        m_raw: &Measurement<T>,
+        r: &Reference<T>,
+        lambda_id: &Vector3<T>,
+        dt: T,
+    ) -> Result<Command<T>, StepError> {
         self.validate(m_raw, r, dt)?;
         if !finite(lambda_id) {
             return Err(StepError::NonFinite(crate::error::Input::Reference));
@@ -79,7 +101,8 @@ impl<T: RealField + Copy> Controller<T> {
         };
 
         // Wrist-wrench identification of mass and COM (`sense`).
-        let (wrench_delay, rls_next) = self.identify(state, m, x_t, p1, p2, surf, dt);
+        let wrench_delay = self.identify(state, m, x_t, p1, p2, surf, dt);
+        let rls_next = &state.rls;
         let (mlo, mhi) = cfg.bounds.mass_kg;
         let inertial = rls_next.estimate();
         let mass_rls = inertial.mass_kg.max(mlo).min(mhi);
@@ -367,16 +390,16 @@ impl<T: RealField + Copy> Controller<T> {
                     // Each inertial parameter from the RLS where it is confident (1σ within
                     // `JOD_CENTRE_MAX_REL_STD` of its value), else the initial guess: an
                     // unconverged identification must not pull θ̂_Jod anywhere.
-                    let sd = rls_next.std_devs();
+                    let (sd_mass, sd_inertia) = rls_next.payload_std_devs();
                     let sure =
                         |v: T, sd: T| sd <= v.abs() * T::from_subset(&JOD_CENTRE_MAX_REL_STD);
                     let i0 = &cfg.initial.inertial;
-                    let m_c = if sure(mass_rls, sd.mass_kg) {
+                    let m_c = if sure(mass_rls, sd_mass) {
                         mass_rls
                     } else {
                         i0.mass_kg
                     };
-                    let i_c = if sure(inertial.inertia_kgm2, sd.inertia_kgm2) {
+                    let i_c = if sure(inertial.inertia_kgm2, sd_inertia) {
                         inertial.inertia_kgm2
                     } else {
                         i0.inertia_kgm2
@@ -435,7 +458,6 @@ impl<T: RealField + Copy> Controller<T> {
             at_bound,
             est_next,
             com_next,
-            rls_next,
             vision_next,
             wrench_delay,
             approach_m,

@@ -294,13 +294,22 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         self.theta.fixed_rows::<6>(4).into_owned()
     }
 
-    /// The state after one sample, without mutating `self` (the caller commits it).
+    /// The state after one sample, without mutating `self` ([`Self::update`] on a copy).
     pub fn updated(&self, cfg: &RlsConfig<T>, s: &RlsSample<T>, gravity: T, dt: T) -> Self {
         let mut next = *self;
-        next.prev = Some(*s);
-        next.bias_frame = cfg.bias_frame;
-        let Some(p) = self.prev else {
-            return next;
+        next.update(cfg, s, gravity, dt);
+        next
+    }
+
+    /// One sample, in place: the row filters, the RLS rows with directional forgetting and
+    /// the residual scale (module doc). Never fails: a sample whose rows overflow restarts
+    /// the filters, a row whose update would not be finite is skipped.
+    pub fn update(&mut self, cfg: &RlsConfig<T>, s: &RlsSample<T>, gravity: T, dt: T) {
+        let prev = self.prev;
+        self.prev = Some(*s);
+        self.bias_frame = cfg.bias_frame;
+        let Some(p) = prev else {
+            return;
         };
         let half = T::from_subset(&0.5);
         // Everything at the middle of the interval [t − dt, t].
@@ -308,66 +317,56 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         let omega = (s.xd_t.z + p.xd_t.z) * half;
         let (acc, alpha) = match cfg.excitation_snr {
             Some(snr) => {
-                let (gl, ga) = next.excitation_gate(cfg, snr, &acc, dt);
+                let (gl, ga) = self.excitation_gate(cfg, snr, &acc, dt);
                 (acc * gl, acc.z * ga)
             }
             None => (acc, acc.z),
         };
         let (rows, ys) = sample_rows(cfg, &p, s, &acc, omega, alpha, gravity, dt);
         let contact = s.normal.is_some();
-        let z = T::zero();
-        let one = T::one();
         // Same first-order low-pass on both sides, restarted when the row set changes.
         // A sample whose rows overflow (wild rates or a tiny dt) restarts the filters instead
         // of leaving a non-finite state.
-        let finite = |m: &Rows<T>, v: &Vector3<T>| {
-            m.iter().all(|x| x.is_finite()) && v.iter().all(|x| x.is_finite())
-        };
+        let finite =
+            |m: &Rows<T>, v: &Vector3<T>| all_finite(m.as_slice()) && all_finite(v.as_slice());
         if !finite(&rows, &ys) {
-            next.restart_filters();
-            return next;
+            self.restart_filters();
+            return;
         }
-        if next.filter_mode == Some(contact) {
+        if self.filter_mode == Some(contact) {
             let k = dt / (cfg.filter_tau_s + dt);
-            next.h_filt += (rows - next.h_filt) * k;
-            next.y_filt += (ys - next.y_filt) * k;
-            next.since_restart_s += dt;
+            for (f, r) in self.h_filt.as_mut_slice().iter_mut().zip(rows.as_slice()) {
+                *f += (*r - *f) * k;
+            }
+            self.y_filt += (ys - self.y_filt) * k;
+            self.since_restart_s += dt;
         } else {
-            next.h_filt = rows;
-            next.y_filt = ys;
-            next.filter_mode = Some(contact);
-            next.since_restart_s = z;
+            self.h_filt = rows;
+            self.y_filt = ys;
+            self.filter_mode = Some(contact);
+            self.since_restart_s = T::zero();
         }
-        if !finite(&next.h_filt, &next.y_filt) {
-            next.restart_filters();
-            return next;
+        if !finite(&self.h_filt, &self.y_filt) {
+            self.restart_filters();
+            return;
         }
-        if next.since_restart_s < cfg.settle_s {
-            return next;
+        if self.since_restart_s < cfg.settle_s {
+            return;
         }
-        let hf = next.h_filt;
-        let yf = next.y_filt;
+        let yf = self.y_filt;
         let n_rows = if contact { 2 } else { 3 };
         let mut resid = Vector3::zeros();
         let mut used = Vector3::zeros();
-        for (i, (e, u)) in resid
-            .iter_mut()
-            .zip(used.iter_mut())
-            .enumerate()
-            .take(n_rows)
-        {
-            let (hr, y) = match i {
-                0 => (hf.row(0).transpose(), yf.x),
-                1 => (hf.row(1).transpose(), yf.y),
-                _ => (hf.row(2).transpose(), yf.z),
-            };
-            next.rls_row(cfg, &hr, y);
+        for (i, y) in [yf.x, yf.y, yf.z].into_iter().enumerate().take(n_rows) {
+            let hr = self.h_filt.row(i).transpose();
+            self.rls_row(cfg, &hr, y);
             // A-posteriori residual, in noise units.
-            *e = y - hr.dot(&next.theta);
-            *u = one;
+            if let (Some(e), Some(u)) = (resid.get_mut(i), used.get_mut(i)) {
+                *e = y - hr.dot(&self.theta);
+                *u = T::one();
+            }
         }
-        next.scale_update(cfg, &resid, &used, dt);
-        next
+        self.scale_update(cfg, &resid, &used, dt);
     }
 
     /// Empties the row filters: the next sample starts them again.
@@ -379,6 +378,10 @@ impl<T: RealField + Copy> RlsEstimator<T> {
     }
 
     /// One scalar update with directional forgetting (module doc).
+    ///
+    /// `P` is kept exactly symmetric (it starts diagonal and every update is a symmetric
+    /// rank-one term), so `P h` and the update are formed over the plain arrays, without
+    /// the symmetrising average `(P + Pᵀ)/2` (which returns `P` itself, bit for bit).
     fn rls_row(&mut self, cfg: &RlsConfig<T>, h: &RlsTheta<T>, y: T) {
         let ph = self.cov * h;
         let r = h.dot(&ph);
@@ -387,12 +390,15 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         }
         let mu = cfg.forgetting;
         let s2 = self.scale.var;
+        let [pv] = &self.prior_var.data.0;
         let within_prior = self
             .cov
-            .diagonal()
+            .data
+            .0
             .iter()
-            .zip(self.prior_var.iter())
-            .all(|(p, p0)| *p * s2 <= *p0)
+            .enumerate()
+            .zip(pv)
+            .all(|((i, col), p0)| col.get(i).is_some_and(|p| *p * s2 <= *p0))
             && self.cov.trace() * s2 <= cfg.max_covariance_trace;
         let eps = if within_prior && mu < T::one() {
             mu - (T::one() - mu) / r
@@ -405,10 +411,15 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         }
         let err = y - h.dot(&self.theta);
         let theta = self.theta + ph * (err / denom);
-        let cov = self.cov - ph * ph.transpose() * (eps / denom);
-        // Keep the covariance symmetric against rounding.
-        let cov = (cov + cov.transpose()) * T::from_subset(&0.5);
-        if theta.iter().all(|v| v.is_finite()) && cov.iter().all(|v| v.is_finite()) {
+        let k = eps / denom;
+        let [phs] = &ph.data.0;
+        let mut cov = self.cov;
+        for (col, pj) in cov.data.0.iter_mut().zip(phs) {
+            for (c, pi) in col.iter_mut().zip(phs) {
+                *c -= *pi * *pj * k;
+            }
+        }
+        if all_finite(theta.as_slice()) && all_finite(cov.as_slice()) {
             self.theta = theta;
             self.cov = cov;
         }
@@ -450,4 +461,11 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             }
         }
     }
+}
+
+/// Whether every element is finite: over the plain slice (nalgebra's iterators cost several
+/// times more) and without short-circuiting, so the test vectorises.
+#[inline]
+fn all_finite<T: RealField + Copy>(v: &[T]) -> bool {
+    v.iter().fold(true, |ok, x| ok & x.is_finite())
 }

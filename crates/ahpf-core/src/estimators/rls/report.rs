@@ -85,6 +85,11 @@ impl<T: RealField + Copy> RlsEstimator<T> {
     /// behind `σ²_LR` (the variance of a Student t with ν degrees of freedom; ×3 below four
     /// blocks): a scale estimated from few blocks would otherwise understate the error.
     fn reported_cov(&self) -> Cov<T> {
+        self.cov * self.reported_scale()
+    }
+
+    /// The factor of [`Self::reported_cov`]: `σ²_LR · ν/(ν − 2)`.
+    fn reported_scale(&self) -> T {
         let nu = self.scale.blocks;
         let two = T::from_subset(&2.0);
         let three = T::from_subset(&3.0);
@@ -95,7 +100,7 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         } else {
             T::one()
         };
-        self.cov * (self.scale.var.max(T::zero()) * widen)
+        self.scale.var.max(T::zero()) * widen
     }
 
     /// One standard deviation of `gᵀθ` under the reported covariance.
@@ -184,8 +189,47 @@ impl<T: RealField + Copy> RlsEstimator<T> {
     /// outside the bounds for a few milliseconds). Biases and covariance are unchanged.
     pub fn projected(&self, m_lo: T, m_hi: T, max_c_m: T) -> Self {
         let mut next = *self;
-        next.bounds = Some((m_lo, m_hi, max_c_m));
+        next.project(m_lo, m_hi, max_c_m);
         next
+    }
+
+    /// [`Self::projected`] in place.
+    pub fn project(&mut self, m_lo: T, m_hi: T, max_c_m: T) {
+        self.bounds = Some((m_lo, m_hi, max_c_m));
+    }
+
+    /// The mass and inertia entries of [`Self::std_devs`] (kg, kg·m²), the same numbers
+    /// (bit for bit) without the rest: only the 4×4 payload block of the reported
+    /// covariance enters them (the other gradient entries are zero).
+    pub fn payload_std_devs(&self) -> (T, T) {
+        let f = self.reported_scale();
+        let [c0, c1, c2, c3, ..] = &self.cov.data.0;
+        let th = self.payload_reported();
+        let m = th.x.max(T::from_subset(&1.0e-3));
+        let (mcx, mcy) = (th.y, th.z);
+        let m2 = m * m;
+        let two = T::from_subset(&2.0);
+        let g = [
+            (mcx * mcx + mcy * mcy) / m2,
+            -two * mcx / m,
+            -two * mcy / m,
+            T::one(),
+        ];
+        // (σ²P g)_i for i < 4 in the product's order (column by column), then gᵀ(σ²P g).
+        let mut y = [T::zero(); 4];
+        for (k, (col, gk)) in [c0, c1, c2, c3].into_iter().zip(g).enumerate() {
+            for (yi, c) in y.iter_mut().zip(col) {
+                let t = *c * f * gk;
+                *yi = if k == 0 { t } else { *yi + t };
+            }
+        }
+        let [g0, g1, g2, g3] = g;
+        let [y0, y1, y2, y3] = y;
+        let var_i = g0 * y0 + g1 * y1 + g2 * y2 + g3 * y3;
+        let mass = c0
+            .first()
+            .map_or(T::zero(), |p| (*p * f).max(T::zero()).sqrt());
+        (mass, var_i.max(T::zero()).sqrt())
     }
 
     /// The payload `(m, m c_x, m c_y, I_P)` as reported: projected onto the bounds of the

@@ -4,7 +4,7 @@
 
 use nalgebra::{Matrix2, RealField, Vector2, Vector3};
 
-use crate::grasp::{cross2, perp, rot2, wrap_angle as wrap};
+use crate::grasp::{cross2, perp, wrap_angle as wrap};
 
 use super::{BiasFrame, RlsConfig, RlsEstimator, Rows};
 
@@ -80,29 +80,29 @@ pub(super) fn sample_rows<T: RealField + Copy>(
     let one = T::one();
     let two = T::from_subset(&2.0);
     let w2 = omega * omega;
-    // Force rows: [a, (αS − ω²I) R, 0], with R = R(θ) = [[c, −s], [s, c]] expanded.
-    let (sn, cs) = theta.sin_cos();
+    // Force rows: [a, (αS − ω²I) R, 0], with R = R(θ) = [[c, −s], [s, c]] expanded; one
+    // `sin_cos` for every use of R(θ) below.
+    let (sn, cs) = crate::trig::sin_cos(theta);
+    let rot = Matrix2::new(cs, -sn, sn, cs);
     let b00 = -w2 * cs - alpha * sn;
     let b01 = w2 * sn - alpha * cs;
     let b10 = alpha * cs - w2 * sn;
     let b11 = -alpha * sn - w2 * cs;
     // Moment row: [0, (Rᵀ(a_y, −a_x))ᵀ, α].
-    let mrow = rot2(theta).transpose() * Vector2::new(a.y, -a.x);
+    let mrow = rot.transpose() * Vector2::new(a.y, -a.x);
     // Bias columns: M b_i in the force rows, r_i × (M b_i) + τ_i in the moment row.
     let rm = match cfg.bias_frame {
         BiasFrame::World => Matrix2::identity(),
-        BiasFrame::Wrist => rot2(theta),
+        BiasFrame::Wrist => rot,
     };
-    let lever = |i: usize| -> Vector2<T> {
-        let (pp, sp) = match i {
-            0 => (p.p_e[0], s.p_e[0]),
-            _ => (p.p_e[1], s.p_e[1]),
-        };
-        let r = (pp + sp - Vector2::new(p.x_t.x + s.x_t.x, p.x_t.y + s.x_t.y)) * half;
-        // r × (M b) = (−r_y, r_x) · (M b).
-        rm.transpose() * Vector2::new(-r.y, r.x)
-    };
-    let (l1, l2) = (lever(0), lever(1));
+    // The tip→grasp vectors at the interval's middle.
+    let tip_sum = Vector2::new(p.x_t.x + s.x_t.x, p.x_t.y + s.x_t.y);
+    let [p1p, p2p] = p.p_e;
+    let [p1c, p2c] = s.p_e;
+    let (r1, r2) = ((p1p + p1c - tip_sum) * half, (p2p + p2c - tip_sum) * half);
+    // r × (M b) = (−r_y, r_x) · (M b).
+    let lever = |r: &Vector2<T>| -> Vector2<T> { rm.transpose() * Vector2::new(-r.y, r.x) };
+    let (l1, l2) = (lever(&r1), lever(&r2));
     #[rustfmt::skip]
     let h = Rows::<T>::from_row_slice(&[
         a.x, b00, b01, z, rm.m11, rm.m12, z, rm.m11, rm.m12, z,
@@ -127,10 +127,6 @@ pub(super) fn sample_rows<T: RealField + Copy>(
     // of the wrist force noise, correlated with the force rows; removing its regression on
     // them leaves the moment about the grasp midpoint (free space) or its tangential
     // analogue (contact), with the residual variance below.
-    let tip_sum = Vector2::new(p.x_t.x + s.x_t.x, p.x_t.y + s.x_t.y);
-    let [p1p, p2p] = p.p_e;
-    let [p1c, p2c] = s.p_e;
-    let (r1, r2) = ((p1p + p1c - tip_sum) * half, (p2p + p2c - tip_sum) * half);
     let rbar = (r1 + r2) * half;
     let sw2 = sf * sf * half;
     let st2 = cfg.torque_noise_nm * cfg.torque_noise_nm;
