@@ -13,7 +13,6 @@
 use nalgebra::{ArrayStorage, Matrix3, RealField, SMatrix, SVector, Vector3, Vector6};
 
 use crate::kinematics::{DualArm, DualTrig, LinkTrig, head3, link_trig, partial_sums, tail3};
-use crate::trig::sin_cos;
 
 /// Number of lumped dynamic parameters per arm, `p = 9` (`regressors.md` §1, COMs on the
 /// link axes).
@@ -35,15 +34,16 @@ pub fn arm_dynamics_regressor<T: RealField + Copy>(
     qdd_r: &Vector3<T>,
     g: T,
 ) -> SMatrix<T, 3, ARM_DYN_PARAMS> {
-    arm_dynamics_regressor_from_trig(&link_trig(beta, q), q, qd, qd_r, qdd_r, g)
+    arm_dynamics_regressor_from_trig(&link_trig(beta, q), qd, qd_r, qdd_r, g)
 }
 
 /// [`arm_dynamics_regressor`] for both arms from the trigonometry of [`DualArm::trig`], in
-/// the compact form the law multiplies with ([`ArmRegressor`]).
+/// the compact form the law multiplies with ([`ArmRegressor`]). `_q` (the joint angles the
+/// trigonometry was formed at) is not read: the relative angles come from `trig` too.
 #[inline]
 pub fn arm_dynamics_regressors<T: RealField + Copy>(
     trig: &DualTrig<T>,
-    q: &Vector6<T>,
+    _q: &Vector6<T>,
     qd: &Vector6<T>,
     qd_r: &Vector6<T>,
     qdd_r: &Vector6<T>,
@@ -51,8 +51,8 @@ pub fn arm_dynamics_regressors<T: RealField + Copy>(
 ) -> [ArmRegressor<T>; 2] {
     let [t1, t2] = &trig.0;
     [
-        arm_regressor_from_trig(t1, &head3(q), &head3(qd), &head3(qd_r), &head3(qdd_r), g),
-        arm_regressor_from_trig(t2, &tail3(q), &tail3(qd), &tail3(qd_r), &tail3(qdd_r), g),
+        arm_regressor_from_trig(t1, &head3(qd), &head3(qd_r), &head3(qdd_r), g),
+        arm_regressor_from_trig(t2, &tail3(qd), &tail3(qd_r), &tail3(qdd_r), g),
     ]
 }
 
@@ -153,29 +153,33 @@ impl<T: RealField + Copy> ArmRegressor<T> {
 #[inline]
 fn arm_dynamics_regressor_from_trig<T: RealField + Copy>(
     t: &LinkTrig<T>,
-    q: &Vector3<T>,
     qd: &Vector3<T>,
     qd_r: &Vector3<T>,
     qdd_r: &Vector3<T>,
     g: T,
 ) -> SMatrix<T, 3, ARM_DYN_PARAMS> {
-    arm_regressor_from_trig(t, q, qd, qd_r, qdd_r, g).matrix()
+    arm_regressor_from_trig(t, qd, qd_r, qdd_r, g).matrix()
 }
 
 #[inline]
 fn arm_regressor_from_trig<T: RealField + Copy>(
     t: &LinkTrig<T>,
-    q: &Vector3<T>,
     qd: &Vector3<T>,
     qd_r: &Vector3<T>,
     qdd_r: &Vector3<T>,
     g: T,
 ) -> ArmRegressor<T> {
     let [c1, c2, c3] = t.c;
-    let (s_2, c_2) = sin_cos(q.y);
-    let (s_3, c_3) = sin_cos(q.z);
-    let c_23 = c_2 * c_3 - s_2 * s_3;
-    let s_23 = s_2 * c_3 + c_2 * s_3;
+    let [s1, s2, s3] = t.s;
+    // The relative angles ψ = φ_k − φ_j from the links' own trigonometry (no `sin_cos`):
+    // cos ψ = C_k C_j + S_k S_j, sin ψ = S_k C_j − C_k S_j; q₂ = φ₂ − φ₁, q₃ = φ₃ − φ₂,
+    // q₂ + q₃ = φ₃ − φ₁ (equal to `sin_cos(q)` up to the rounding of φ).
+    let c_2 = c2 * c1 + s2 * s1;
+    let s_2 = s2 * c1 - c2 * s1;
+    let c_3 = c3 * c2 + s3 * s2;
+    let s_3 = s3 * c2 - c3 * s2;
+    let c_23 = c3 * c1 + s3 * s1;
+    let s_23 = s3 * c1 - c3 * s1;
 
     let w = partial_sums(qd);
     let n = partial_sums(qd_r);
