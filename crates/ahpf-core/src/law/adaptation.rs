@@ -151,10 +151,23 @@ pub fn adapt<T: RealField + Copy>(
     b: &ParamBounds<T>,
     i0: &InitialEstimates<T>,
 ) -> (Estimates<T>, AtBound) {
+    let mut next = *est;
+    let at = adapt_in_place(&mut next, inp, g, b, i0);
+    (next, at)
+}
+
+/// [`adapt`] in place: `est` becomes the adapted (projected) estimates.
+pub fn adapt_in_place<T: RealField + Copy>(
+    est: &mut Estimates<T>,
+    inp: &AdaptationInput<'_, T>,
+    g: &AdaptationGains<T>,
+    b: &ParamBounds<T>,
+    i0: &InitialEstimates<T>,
+) -> AtBound {
     let [l_d, l_jod, l_ft, l_fi, l_k] = g.l;
     let dt = g.dt_s;
     let leak = g.sigma * dt;
-    let mut next = *est;
+    let next = est;
     let mut at = AtBound::default();
     let ss = super::split(inp.s);
     for a in 0..2 {
@@ -173,7 +186,7 @@ pub fn adapt<T: RealField + Copy>(
     let centre = inp.jod_centre.as_ref().map(|c| (c, g.sigma_jod * dt));
     (next.theta_jod, at.theta_jod) = euler_projected(
         &b.theta_jod,
-        &est.theta_jod,
+        &next.theta_jod,
         &inp.y_jod.tr_mul(s),
         l_jod * dt,
         &i0.theta_jod,
@@ -184,7 +197,7 @@ pub fn adapt<T: RealField + Copy>(
         // −(g·k) = g·(−k) exactly.
         (next.theta_ft, at.theta_ft) = euler_projected(
             &b.theta_ft,
-            &est.theta_ft,
+            &next.theta_ft,
             &y.tr_mul(s),
             -(l_ft * lam_t * dt),
             &i0.theta_ft,
@@ -192,12 +205,12 @@ pub fn adapt<T: RealField + Copy>(
             None,
         );
     } else {
-        at.theta_ft = project(&b.theta_ft, &est.theta_ft).1;
+        at.theta_ft = project(&b.theta_ft, &next.theta_ft).1;
     }
     let (y_fi, lam_i) = inp.y_fi;
     (next.theta_fi, at.theta_fi) = euler_projected(
         &b.theta_fi,
-        &est.theta_fi,
+        &next.theta_fi,
         &y_fi.tr_mul(s),
         l_fi * lam_i * dt,
         &i0.theta_fi,
@@ -209,7 +222,7 @@ pub fn adapt<T: RealField + Copy>(
     let [kv1, kv2] = inp.kin_error;
     let dk = super::join(&(y_k1.transpose() * kv1), &(y_k2.transpose() * kv2)) * (two * l_k * dt);
     // θ_k − dk − (θ_k − θ_k(0))·leak, element by element.
-    let mut v = est.theta_k;
+    let mut v = next.theta_k;
     for ((x, d), t0) in arr_mut(&mut v)
         .iter_mut()
         .zip(arr(&dk))
@@ -218,7 +231,7 @@ pub fn adapt<T: RealField + Copy>(
         *x = *x - *d - (*x - *t0) * leak;
     }
     (next.theta_k, at.theta_k) = project(&b.theta_k, &v);
-    (next, at)
+    at
 }
 
 #[cfg(test)]

@@ -10,7 +10,7 @@ use crate::estimators::{ComEstimator, VisionFilter};
 use crate::surface::SurfacePoint;
 use crate::types::Command;
 
-use super::{AtBound, Diagnostics, Estimates, Previous, State};
+use super::{AtBound, Diagnostics, Previous, State};
 
 /// Everything a successful step computed that the commit or the diagnostics need.
 pub(super) struct Outcome<T: RealField + Copy> {
@@ -56,8 +56,6 @@ pub(super) struct Outcome<T: RealField + Copy> {
     pub(super) c: Vector3<T>,
     /// Which estimates sit at a bound.
     pub(super) at_bound: AtBound,
-    /// The adapted estimates.
-    pub(super) est_next: Estimates<T>,
     /// The eq. 19 estimator after the step.
     pub(super) com_next: ComEstimator<T>,
     /// The vision filter after the step.
@@ -101,7 +99,6 @@ impl<T: RealField + Copy> Outcome<T> {
             xd_t_hat,
             c,
             at_bound,
-            est_next,
             com_next,
             vision_next,
             wrench_delay,
@@ -149,7 +146,6 @@ impl<T: RealField + Copy> Outcome<T> {
             rt_jt: c,
             at_bound,
         };
-        state.est = est_next;
         state.com = com_next;
         state.vision = vision_next;
         if let Some(ring) = wrench_delay {

@@ -36,19 +36,19 @@ impl<T: RealField + Copy> Controller<T> {
         lambda_id: &Vector3<T>,
         dt: T,
     ) -> Result<Command<T>, StepError> {
-        // The RLS is updated in place early in the step (everything after it reads it); a
-        // step that fails later puts the saved copy back, so an error leaves `state` as it
-        // was. (One copy of its ~0.8 KB instead of building, returning and committing a
-        // candidate: three.)
-        let saved = state.rls;
+        // The RLS is updated in place early in the step (everything after it reads it), the
+        // adaptive estimates late; a step that fails after either puts the saved copies back,
+        // so an error leaves `state` as it was. (One copy of each instead of building,
+        // returning and committing a candidate: three; the RLS state is ~0.8 KB.)
+        let saved = (state.rls, state.est);
         let out = self.run_step(state, m_raw, r, lambda_id, dt);
         if out.is_err() {
-            state.rls = saved;
+            (state.rls, state.est) = saved;
         }
         out
     }
 
-    /// [`Self::step_with_internal`] without the restore of the RLS on failure.
+    /// [`Self::step_with_internal`] without the restore of the RLS and estimates on failure.
     #[inline(always)]
     fn run_step(
         &self,
@@ -368,7 +368,8 @@ impl<T: RealField + Copy> Controller<T> {
 
         // Adaptation (eqs. 45–49), explicit Euler, then projection onto the bounds.
         let b = &cfg.bounds;
-        let (est_next, mut at_bound) = if adaptive {
+        // In place: a failure below puts the saved estimates back (`step_with_internal`).
+        let mut at_bound = if adaptive {
             let e_k = if project_k {
                 projector * (x_tilde_dot_raw + x_tilde_raw * g.alpha)
             } else {
@@ -413,10 +414,11 @@ impl<T: RealField + Copy> Controller<T> {
                 sigma_jod: g.sigma_jod,
                 dt_s: dt,
             };
-            adaptation::adapt(est, &inp, &gains, b, &cfg.initial)
+            adaptation::adapt_in_place(&mut state.est, &inp, &gains, b, &cfg.initial)
         } else {
-            (*est, AtBound::default())
+            AtBound::default()
         };
+        let est_next = &state.est;
         if cfg.runs_rls() {
             at_bound.mass = !(inertial.mass_kg > mlo && inertial.mass_kg < mhi);
             let c_len = inertial.tip_to_com_obj.norm();
@@ -456,7 +458,6 @@ impl<T: RealField + Copy> Controller<T> {
             xd_t_hat,
             c,
             at_bound,
-            est_next,
             com_next,
             vision_next,
             wrench_delay,
