@@ -36,29 +36,27 @@ impl<T: RealField + Copy> Controller<T> {
     }
 
     /// Updates the RLS in `state` in place with this sample and projects its report onto the
-    /// configured bounds (the caller puts the saved RLS back if the step fails); returns the
-    /// wrench ring after the sample (`None` without a delayed camera).
+    /// configured bounds (the caller puts the saved RLS back if the step fails). `ring` is the
+    /// wrench ring after this sample, `None` without a delayed camera (the caller keeps and
+    /// commits it: returning the 0.5 KB `Option` from here cost a copy every step).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub(super) fn identify(
         &self,
         state: &mut State<T>,
         m: &Measurement<T>,
+        ring: Option<&WrenchDelay<T>>,
         x_t: Vector3<T>,
         p1: Vector2<T>,
         p2: Vector2<T>,
         surf: Option<SurfacePoint<T>>,
         dt: T,
-    ) -> Option<WrenchDelay<T>> {
+    ) {
         let cfg = &self.config;
-        let zero = T::zero();
         let gravity = cfg.gravity;
         // Wrist-wrench identification of mass and COM; with a delayed camera, the wrenches of
         // the instant its frame shows (`estimators::latency::WrenchDelay`).
-        // (Only with a delayed camera: the ring is 0.5 KB, and copying it every cycle costs
-        // ~1 500 instructions on a Cortex-M7.)
-        let wrench_delay = (cfg.vision_latency_s > zero).then(|| state.wrench_delay.pushed(&m.f_e));
-        let f_rls = if let Some(ring) = &wrench_delay {
+        let f_rls = if let Some(ring) = ring {
             let steps = (cfg.vision_latency_s / dt).round();
             let steps = if steps.is_finite() {
                 steps.to_subset().map_or(0, |s: f64| s.max(0.0) as usize)
@@ -81,6 +79,5 @@ impl<T: RealField + Copy> Controller<T> {
         }
         let (mlo, mhi) = cfg.bounds.mass_kg;
         state.rls.project(mlo, mhi, cfg.bounds.max_tip_to_com_m);
-        wrench_delay
     }
 }

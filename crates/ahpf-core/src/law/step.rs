@@ -101,7 +101,10 @@ impl<T: RealField + Copy> Controller<T> {
         };
 
         // Wrist-wrench identification of mass and COM (`sense`).
-        let wrench_delay = self.identify(state, m, x_t, p1, p2, surf, dt);
+        // (Only with a delayed camera: the ring is 0.5 KB, and copying it every cycle costs
+        // ~1 500 instructions on a Cortex-M7.)
+        let wrench_delay = (cfg.vision_latency_s > zero).then(|| state.wrench_delay.pushed(&m.f_e));
+        self.identify(state, m, wrench_delay.as_ref(), x_t, p1, p2, surf, dt);
         let rls_next = &state.rls;
         let (mlo, mhi) = cfg.bounds.mass_kg;
         let inertial = rls_next.estimate();

@@ -413,10 +413,11 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         let theta = self.theta + ph * (err / denom);
         let k = eps / denom;
         let [phs] = &ph.data.0;
-        let mut cov = self.cov;
-        for (col, pj) in cov.data.0.iter_mut().zip(phs) {
-            for (c, pi) in col.iter_mut().zip(phs) {
-                *c -= *pi * *pj * k;
+        // Formed out of place (no copy of P before the update), committed below if finite.
+        let mut cov = Cov::<T>::zeros();
+        for ((out, col), pj) in cov.data.0.iter_mut().zip(&self.cov.data.0).zip(phs) {
+            for ((o, c), pi) in out.iter_mut().zip(col).zip(phs) {
+                *o = *c - *pi * *pj * k;
             }
         }
         if all_finite(theta.as_slice()) && all_finite(cov.as_slice()) {
