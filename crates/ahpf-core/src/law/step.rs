@@ -25,32 +25,9 @@ use super::{
 };
 
 impl<T: RealField + Copy> Controller<T> {
-    /// [`Self::step`] with any internal-wrench reference `λ_Id = (squeeze, moment, shear)`, N
-    /// (components as [`internal::InternalBasis::components`] measures them). With the paper's
-    /// squeeze-only law only the first component is used.
-    pub fn step_with_internal(
-        &self,
-        state: &mut State<T>,
-        m_raw: &Measurement<T>,
-        r: &Reference<T>,
-        lambda_id: &Vector3<T>,
-        dt: T,
-    ) -> Result<Command<T>, StepError> {
-        // The RLS is updated in place early in the step (everything after it reads it), the
-        // adaptive estimates late; a step that fails after either puts the saved copies back,
-        // so an error leaves `state` as it was. (One copy of each instead of building,
-        // returning and committing a candidate: three; the RLS state is ~0.8 KB.)
-        let saved = (state.rls, state.est);
-        let out = self.run_step(state, m_raw, r, lambda_id, dt);
-        if out.is_err() {
-            (state.rls, state.est) = saved;
-        }
-        out
-    }
-
     /// [`Self::step_with_internal`] without the restore of the RLS and estimates on failure.
     #[inline(always)]
-    fn run_step(
+    pub(super) fn run_step(
         &self,
         state: &mut State<T>,
         m_raw: &Measurement<T>,

@@ -425,43 +425,6 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             self.cov = cov;
         }
     }
-
-    /// The prior's weight follows the residual scale: in assumed-noise units the information
-    /// is `s² P₀⁻¹ + Σ h hᵀ`, so a change `δ = s²_new − s²_old` adds `δ P₀⁻¹`, applied as one
-    /// pseudo-measurement `θ_i = θ₀_i` of weight `δ / P₀_ii` per parameter (Sherman–Morrison;
-    /// `1 + w P_ii > 0` because `P ≤ P₀ / s²_old`). Without it, exact sensors would leave the
-    /// weakly excited parameters pulled towards the prior by the assumed noise.
-    fn reweight_prior(&mut self, delta: T) {
-        if delta == T::zero() || !delta.is_finite() {
-            return;
-        }
-        let small = T::from_subset(&1.0e-6);
-        for i in 0..RLS_PARAMS {
-            let (Some(p0), Some(m0), Some(th)) = (
-                self.prior_var.get(i).copied(),
-                self.prior_mean.get(i).copied(),
-                self.theta.get(i).copied(),
-            ) else {
-                continue;
-            };
-            let w = delta / p0;
-            let pcol = self.cov.column(i).into_owned();
-            let Some(pii) = pcol.get(i).copied() else {
-                continue;
-            };
-            let denom = T::one() + w * pii;
-            if !(denom > small) {
-                continue;
-            }
-            let theta = self.theta + pcol * (w * (m0 - th) / denom);
-            let cov = self.cov - pcol * pcol.transpose() * (w / denom);
-            let cov = (cov + cov.transpose()) * T::from_subset(&0.5);
-            if theta.iter().all(|v| v.is_finite()) && cov.iter().all(|v| v.is_finite()) {
-                self.theta = theta;
-                self.cov = cov;
-            }
-        }
-    }
 }
 
 /// Whether every element is finite: over the plain slice (nalgebra's iterators cost several
