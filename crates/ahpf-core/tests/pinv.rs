@@ -327,7 +327,8 @@ both!(
 
 /// Scaled matrices `k·M`, `k` from 1e-8 to 1e6 (all singular values damped, some, or none):
 /// `damped_pinv3` equals the SVD form and eq. 27 from the independent SVD (of the rounded
-/// matrix, in f64), relative to the larger of `max |J†|` and 1. In f32 both forms carry the
+/// matrix, in f64; in excess of the SVD form's own distance to it), relative to the larger of
+/// `max |J†|` and 1. In f32 both forms carry the
 /// f32 inverse's `κ·ε` error, unbounded here (κ reaches 1e6 at k = 1e6), so there the bar is
 /// on the excess over the SVD form's own error: `err(damped_pinv3) − 4·err(SVD form)`.
 fn check_scaled<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {
@@ -345,7 +346,12 @@ fn check_scaled<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {
         if std::mem::size_of::<T>() == 4 {
             ((p - want).amax() - 4.0 * (svd - want).amax()) / norm
         } else {
-            (p - svd).amax().max((p - want).amax()) / norm
+            // Against the SVD form directly; against the independent reference only beyond the
+            // SVD form's own distance to it (near rank deficiency the two SVDs themselves part
+            // by up to ~5e-12: regression pin for a 10 % flaky failure, e.g. p−svd 7.4e-13 but
+            // p−ref 5.3e-12 with svd−ref 4.6e-12).
+            let excess = ((p - want).amax() - 2.0 * (svd - want).amax()).max(0.0);
+            (p - svd).amax().max(excess) / norm
         }
     });
 }
