@@ -7,8 +7,10 @@ pub mod contact;
 pub mod latency;
 pub mod rls;
 pub mod vision;
+pub mod wrench;
 
 pub use com::{ComEstimator, ComGains};
 pub use contact::contact_force_estimate;
 pub use rls::{InertialEstimate, RlsConfig, RlsEstimator};
 pub use vision::VisionFilter;
+pub use wrench::WrenchFusion;
