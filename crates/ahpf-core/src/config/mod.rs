@@ -40,6 +40,8 @@ pub struct Config<T: RealField + Copy> {
     pub(crate) sliding: Sliding,
     pub(crate) rls: RlsConfig<T>,
     pub(crate) vision_filter_tau_s: Option<T>,
+    pub(crate) vision_heading_tau_s: Option<T>,
+    pub(crate) wrench_fusion_tau_s: Option<T>,
     pub(crate) vision_latency_s: T,
     pub(crate) internal: InternalControl<T>,
     pub(crate) position_error: PositionError,
@@ -100,6 +102,16 @@ impl<T: RealField + Copy> Config<T> {
     pub fn vision_filter_tau_s(&self) -> Option<T> {
         self.vision_filter_tau_s
     }
+    /// Time constant of the encoder-aided headings' vision correction, s (`None`: the vision
+    /// headings, filtered as the positions) ([`crate::estimators::vision`]).
+    pub fn vision_heading_tau_s(&self) -> Option<T> {
+        self.vision_heading_tau_s
+    }
+    /// Time constant of the F/T–joint-torque wrench fusion, s (`None`: the F/T wrenches as
+    /// read) ([`crate::estimators::wrench`]).
+    pub fn wrench_fusion_tau_s(&self) -> Option<T> {
+        self.wrench_fusion_tau_s
+    }
     /// The vision latency the poses are predicted over, s (0: none).
     pub fn vision_latency_s(&self) -> T {
         self.vision_latency_s
@@ -132,6 +144,14 @@ impl<T: RealField + Copy> Config<T> {
 /// identification's wrench ring aligns ([`crate::estimators::latency::MAX_LATENCY_STEPS`]);
 /// beyond it a first-order pose prediction is no longer a small correction at these speeds.
 pub const MAX_VISION_LATENCY_S: f64 = 0.01;
+
+/// The encoder-aided headings' time constant of [`Preset::FullWrench`], s
+/// ([`ConfigBuilder::encoder_aided_headings`]).
+pub const ENCODER_AIDED_HEADING_TAU_S: f64 = 0.5;
+
+/// The F/T–joint-torque wrench fusion's time constant of [`Preset::FullWrench`], s
+/// ([`ConfigBuilder::wrench_fusion`]).
+pub const WRENCH_FUSION_TAU_S: f64 = 0.02;
 
 /// Builds and validates a [`Config`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -167,6 +187,8 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
                 .position_error(PositionError::TangentInContact)
                 .detection(ContactDetection::Gated(ContactHysteresis::standard()))
                 .rls(RlsConfig::tared_by_maneuver())
+                .encoder_aided_headings(Some(T::from_subset(&ENCODER_AIDED_HEADING_TAU_S)))
+                .wrench_fusion(Some(T::from_subset(&WRENCH_FUSION_TAU_S)))
                 .identified_payload_if(scheme == Scheme::Ahpf),
         }
     }
@@ -237,6 +259,25 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
     /// Sets the vision pose filter time constant, s (`None`: raw poses; typical 0.02).
     pub fn vision_filter(mut self, tau_s: Option<T>) -> Self {
         self.config.vision_filter_tau_s = tau_s;
+        self
+    }
+    /// Encoder-aided headings ([`crate::estimators::vision`], "Encoder-aided headings"): each
+    /// tracked frame's heading is its end-effector's encoder heading `β_i + Σq_i` plus an
+    /// offset that the vision headings correct with time constant `tau_s`, s, and the frames'
+    /// angular rates are the encoders' `Σq̇_i` (`None`: vision headings and rates, the paper's;
+    /// typical 0.5: white heading noise ÷32; part of [`Preset::FullWrench`]).
+    pub fn encoder_aided_headings(mut self, tau_s: Option<T>) -> Self {
+        self.config.vision_heading_tau_s = tau_s;
+        self
+    }
+    /// Wrist wrenches fused from the F/T sensors and the joint torques
+    /// ([`crate::estimators::wrench`]): the law's internal and contact forces use the
+    /// arms' model wrench `Ĵ⁻ᵀ(τ − Y_dθ̂_d)` plus the F/T-minus-model difference low-passed
+    /// with time constant `tau_s`, s; the payload identification keeps the F/T readings
+    /// (`None`: the F/T wrenches as read, the paper's; typical 0.05: white F/T noise ÷10;
+    /// part of [`Preset::FullWrench`]).
+    pub fn wrench_fusion(mut self, tau_s: Option<T>) -> Self {
+        self.config.wrench_fusion_tau_s = tau_s;
         self
     }
     /// Sets the camera's known latency, s: each vision pose is predicted over it with its
@@ -410,6 +451,16 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
             && !(tau.is_finite() && tau > T::zero())
         {
             return Err(ConfigError::NotPositive("vision_filter_tau_s"));
+        }
+        if let Some(tau) = cfg.vision_heading_tau_s
+            && !(tau.is_finite() && tau > T::zero())
+        {
+            return Err(ConfigError::NotPositive("vision_heading_tau_s"));
+        }
+        if let Some(tau) = cfg.wrench_fusion_tau_s
+            && !(tau.is_finite() && tau > T::zero())
+        {
+            return Err(ConfigError::NotPositive("wrench_fusion_tau_s"));
         }
         let lat = cfg.vision_latency_s;
         if !lat.is_finite() {

@@ -133,6 +133,8 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
                 sliding: Sliding::Paper,
                 rls: RlsConfig::standard(),
                 vision_filter_tau_s: Some(c(0.02)),
+                vision_heading_tau_s: None,
+                wrench_fusion_tau_s: None,
                 vision_latency_s: T::zero(),
                 internal: InternalControl::Squeeze,
                 position_error: PositionError::Full,
