@@ -136,6 +136,7 @@ impl<T: RealField + Copy> Controller<T> {
             rls: RlsEstimator::new(&self.config.rls, &i.inertial),
             vision: VisionFilter::default(),
             wrench_delay: Default::default(),
+            wrench_fusion: Default::default(),
             dl_ft: T::zero(),
             dl_fi: z3,
             in_contact: false,
@@ -188,17 +189,62 @@ impl<T: RealField + Copy> Controller<T> {
         };
         // Vision pose filter (see `estimators::vision`); everything below reads the filtered
         // poses `x_e1, x_e2, x_t` (the rest of the measurement is used as given, not copied).
-        let (vision_next, [x_e1, x_e2, x_t]) = match self.config.vision_filter_tau_s {
-            Some(tau) => {
+        let (vision_next, [x_e1, x_e2, x_t], aided) = match (
+            self.config.vision_heading_tau_s,
+            self.config.vision_filter_tau_s,
+        ) {
+            // Encoder-aided headings and rates (`estimators::vision`); the payload
+            // identification keeps the camera's twists (`m_raw`), which its wrench ring
+            // pairs in time with the wrenches.
+            (Some(tau_h), tau_p) => {
+                use crate::estimators::vision as vis;
+                let zv = [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t];
+                let v = [m_raw.xd_e[0], m_raw.xd_e[1], m_raw.xd_t];
+                let phi = vis::encoder_headings(&self.config.arm, &m_raw.q);
+                let f =
+                    state
+                        .vision
+                        .updated_aided(&zv, &v, m_raw.vision_fresh, tau_p, tau_h, &phi, dt);
+                let aided = vis::with_encoder_rates(m_raw);
+                let pose = f.pose;
+                (f, pose, Some(aided))
+            }
+            (None, Some(tau)) => {
                 let zv = [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t];
                 let v = [m_raw.xd_e[0], m_raw.xd_e[1], m_raw.xd_t];
                 let f = state.vision.updated(&zv, &v, m_raw.vision_fresh, tau, dt);
                 let pose = f.pose;
-                (f, pose)
+                (f, pose, None)
             }
-            None => (state.vision, [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t]),
+            (None, None) => (state.vision, [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t], None),
         };
-        let m = m_raw;
+        let m = aided.as_ref().unwrap_or(m_raw);
+        // F/T–joint-torque wrench fusion (`estimators::wrench`); the payload identification
+        // keeps the F/T readings (`m_raw.f_e`).
+        let wrench_next = self.config.wrench_fusion_tau_s.map(|tau_c| {
+            state.wrench_fusion.updated(
+                &self.config.arm,
+                &state.est.theta_k,
+                &state.est.theta_d,
+                &m.q,
+                &m.qd,
+                &m.f_e,
+                self.config.gravity,
+                tau_c,
+                dt,
+            )
+        });
+        let fused;
+        let m = match &wrench_next {
+            Some(w) => {
+                fused = Measurement {
+                    f_e: w.wrench,
+                    ..*m
+                };
+                &fused
+            }
+            None => m,
+        };
         let cfg = &self.config;
         let g = &cfg.gains;
         let lim = &cfg.limits;
@@ -231,7 +277,8 @@ impl<T: RealField + Copy> Controller<T> {
         // the instant its frame shows (`estimators::latency::WrenchDelay`).
         // (Only with a delayed camera: the ring is 0.5 KB, and copying it every cycle costs
         // ~1 500 instructions on a Cortex-M7.)
-        let wrench_delay = (cfg.vision_latency_s > zero).then(|| state.wrench_delay.pushed(&m.f_e));
+        let wrench_delay =
+            (cfg.vision_latency_s > zero).then(|| state.wrench_delay.pushed(&m_raw.f_e));
         let f_rls = if let Some(ring) = &wrench_delay {
             let steps = (cfg.vision_latency_s / dt).round();
             let steps = if steps.is_finite() {
@@ -241,12 +288,12 @@ impl<T: RealField + Copy> Controller<T> {
             };
             ring.delayed(steps)
         } else {
-            m.f_e
+            m_raw.f_e
         };
         let rls_next = if cfg.runs_rls() {
             let sample = RlsSample {
                 x_t,
-                xd_t: m.xd_t,
+                xd_t: m_raw.xd_t,
                 p_e: [p1, p2],
                 f_e: f_rls,
                 normal: surf.and_then(|s| cfg.rls.contact_normal(Some(s.normal), s.penetration_m)),
@@ -632,6 +679,9 @@ impl<T: RealField + Copy> Controller<T> {
         state.vision = vision_next;
         if let Some(ring) = wrench_delay {
             state.wrench_delay = ring;
+        }
+        if let Some(w) = wrench_next {
+            state.wrench_fusion = w.applied(&tau, &m.qd);
         }
         state.dl_ft = dl_ft_c;
         state.dl_fi = dl_fi_c;

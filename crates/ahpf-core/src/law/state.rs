@@ -157,6 +157,7 @@ pub struct State<T: RealField + Copy> {
     pub(crate) rls: RlsEstimator<T>,
     pub(crate) vision: VisionFilter<T>,
     pub(crate) wrench_delay: crate::estimators::latency::WrenchDelay<T>,
+    pub(crate) wrench_fusion: crate::estimators::WrenchFusion<T>,
     pub(crate) dl_ft: T,
     pub(crate) dl_fi: Vector3<T>,
     pub(crate) in_contact: bool,
