@@ -61,8 +61,8 @@ fn squeeze(m: &Metrics) -> f64 {
 ///
 /// | | both | headings only | wrench only | neither |
 /// |---|---|---|---|---|
-/// | S1 | 0.26 | 0.49 | 0.60 | 0.70 |
-/// | S2 | 0.16 | 0.49 | 0.83 | 0.93 |
+/// | S1 | 0.27 | 0.49 | 0.60 | 0.70 |
+/// | S2 | 0.19 | 0.49 | 0.83 | 0.93 |
 ///
 /// Asserted: both clear the bar by 30 %, neither and the wrench fusion alone miss it, and
 /// the pair is clearly better than the headings alone (which sit at the bar).
@@ -106,6 +106,6 @@ fn the_paper_preset_keeps_raw_headings_and_wrenches() {
             .build()
             .expect("default");
         assert_eq!(d.vision_heading_tau_s(), Some(0.5));
-        assert_eq!(d.wrench_fusion_tau_s(), Some(0.02));
+        assert_eq!(d.wrench_fusion_tau_s(), Some(0.01));
     }
 }

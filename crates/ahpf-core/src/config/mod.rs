@@ -151,7 +151,7 @@ pub const ENCODER_AIDED_HEADING_TAU_S: f64 = 0.5;
 
 /// The F/T–joint-torque wrench fusion's time constant of [`Preset::FullWrench`], s
 /// ([`ConfigBuilder::wrench_fusion`]).
-pub const WRENCH_FUSION_TAU_S: f64 = 0.02;
+pub const WRENCH_FUSION_TAU_S: f64 = 0.01;
 
 /// Builds and validates a [`Config`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -274,7 +274,7 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
     /// ([`crate::estimators::wrench`]): the law's internal and contact forces use the
     /// arms' model wrench `Ĵ⁻ᵀ(τ − Y_dθ̂_d)` plus the F/T-minus-model difference low-passed
     /// with time constant `tau_s`, s; the payload identification keeps the F/T readings
-    /// (`None`: the F/T wrenches as read, the paper's; typical 0.05: white F/T noise ÷10;
+    /// (`None`: the F/T wrenches as read, the paper's; typical 0.01: white F/T noise ÷4.6;
     /// part of [`Preset::FullWrench`]).
     pub fn wrench_fusion(mut self, tau_s: Option<T>) -> Self {
         self.config.wrench_fusion_tau_s = tau_s;
