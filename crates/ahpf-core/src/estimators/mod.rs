@@ -6,6 +6,7 @@ pub mod com;
 pub mod contact;
 pub mod latency;
 pub mod rls;
+pub(crate) mod sensing;
 pub mod vision;
 pub mod wrench;
 

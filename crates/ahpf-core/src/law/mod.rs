@@ -188,63 +188,12 @@ impl<T: RealField + Copy> Controller<T> {
             m_raw
         };
         // Vision pose filter (see `estimators::vision`); everything below reads the filtered
-        // poses `x_e1, x_e2, x_t` (the rest of the measurement is used as given, not copied).
-        let (vision_next, [x_e1, x_e2, x_t], aided) = match (
-            self.config.vision_heading_tau_s,
-            self.config.vision_filter_tau_s,
-        ) {
-            // Encoder-aided headings and rates (`estimators::vision`); the payload
-            // identification keeps the camera's twists (`m_raw`), which its wrench ring
-            // pairs in time with the wrenches.
-            (Some(tau_h), tau_p) => {
-                use crate::estimators::vision as vis;
-                let zv = [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t];
-                let v = [m_raw.xd_e[0], m_raw.xd_e[1], m_raw.xd_t];
-                let phi = vis::encoder_headings(&self.config.arm, &m_raw.q);
-                let f =
-                    state
-                        .vision
-                        .updated_aided(&zv, &v, m_raw.vision_fresh, tau_p, tau_h, &phi, dt);
-                let aided = vis::with_encoder_rates(m_raw);
-                let pose = f.pose;
-                (f, pose, Some(aided))
-            }
-            (None, Some(tau)) => {
-                let zv = [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t];
-                let v = [m_raw.xd_e[0], m_raw.xd_e[1], m_raw.xd_t];
-                let f = state.vision.updated(&zv, &v, m_raw.vision_fresh, tau, dt);
-                let pose = f.pose;
-                (f, pose, None)
-            }
-            (None, None) => (state.vision, [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t], None),
-        };
-        let m = aided.as_ref().unwrap_or(m_raw);
-        // F/T–joint-torque wrench fusion (`estimators::wrench`); the payload identification
-        // keeps the F/T readings (`m_raw.f_e`).
-        let wrench_next = self.config.wrench_fusion_tau_s.map(|tau_c| {
-            state.wrench_fusion.updated(
-                &self.config.arm,
-                &state.est.theta_k,
-                &state.est.theta_d,
-                &m.q,
-                &m.qd,
-                &m.f_e,
-                self.config.gravity,
-                tau_c,
-                dt,
-            )
-        });
-        let fused;
-        let m = match &wrench_next {
-            Some(w) => {
-                fused = Measurement {
-                    f_e: w.wrench,
-                    ..*m
-                };
-                &fused
-            }
-            None => m,
-        };
+        // poses `x_e1, x_e2, x_t`; with the encoder-aided headings and the wrench fusion the
+        // measurement the law reads is their copy (`estimators::sensing`); the payload
+        // identification keeps the camera twists and the F/T readings of `m_raw`.
+        let sensed = crate::estimators::sensing::sensed(&self.config, state, m_raw, dt);
+        let (vision_next, [x_e1, x_e2, x_t]) = (sensed.vision, sensed.poses);
+        let m = sensed.measurement.as_ref().unwrap_or(m_raw);
         let cfg = &self.config;
         let g = &cfg.gains;
         let lim = &cfg.limits;
@@ -673,15 +622,15 @@ impl<T: RealField + Copy> Controller<T> {
             rt_jt: c,
             at_bound,
         };
+        // The wrench fusion's next state (recomputed from the pre-step state rather than
+        // carried through the step: the step's stack budget is 16 KiB).
+        crate::estimators::sensing::commit_wrench(&self.config, state, m_raw, &tau, dt);
         state.est = est_next;
         state.com = com_next;
         state.rls = rls_next;
         state.vision = vision_next;
         if let Some(ring) = wrench_delay {
             state.wrench_delay = ring;
-        }
-        if let Some(w) = wrench_next {
-            state.wrench_fusion = w.applied(&tau, &m.qd);
         }
         state.dl_ft = dl_ft_c;
         state.dl_fi = dl_fi_c;

@@ -1,0 +1,97 @@
+//! The law's sensor preprocessing in one place, off the step's stack frame: the vision pose
+//! filter ([`super::vision`]), with the encoder-aided headings and rates, and the F/T–joint-
+//! torque wrench fusion ([`super::wrench`]), as the configuration selects.
+
+use nalgebra::{RealField, Vector3};
+
+use super::vision::{self as vis, VisionFilter};
+use super::wrench::WrenchFusion;
+use crate::config::Config;
+use crate::law::State;
+use crate::types::Measurement;
+
+/// What the law reads of one measurement.
+pub(crate) struct Sensed<T: RealField + Copy> {
+    /// The vision filter's next state.
+    pub vision: VisionFilter<T>,
+    /// The poses the law uses (EE1, EE2, tip).
+    pub poses: [Vector3<T>; 3],
+    /// The measurement with aided rates and fused wrenches, `None`: use it as given.
+    pub measurement: Option<Measurement<T>>,
+}
+
+/// The preprocessing of `m_raw` (module doc) from the controller state `state`.
+#[inline(never)]
+pub(crate) fn sensed<T: RealField + Copy>(
+    cfg: &Config<T>,
+    state: &State<T>,
+    m_raw: &Measurement<T>,
+    dt: T,
+) -> Sensed<T> {
+    let zv = [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t];
+    let v = [m_raw.xd_e[0], m_raw.xd_e[1], m_raw.xd_t];
+    let (vision, poses, mut measurement) = match (cfg.vision_heading_tau_s, cfg.vision_filter_tau_s)
+    {
+        (Some(tau_h), tau_p) => {
+            let phi = vis::encoder_headings(&cfg.arm, &m_raw.q);
+            let f = state
+                .vision
+                .updated_aided(&zv, &v, m_raw.vision_fresh, tau_p, tau_h, &phi, dt);
+            let pose = f.pose;
+            (f, pose, Some(vis::with_encoder_rates(m_raw)))
+        }
+        (None, Some(tau)) => {
+            let f = state.vision.updated(&zv, &v, m_raw.vision_fresh, tau, dt);
+            let pose = f.pose;
+            (f, pose, None)
+        }
+        (None, None) => (state.vision, zv, None),
+    };
+    if let Some(w) = fused(cfg, state, m_raw, dt) {
+        let mut m = measurement.unwrap_or(*m_raw);
+        m.f_e = w.wrench;
+        measurement = Some(m);
+    }
+    Sensed {
+        vision,
+        poses,
+        measurement,
+    }
+}
+
+/// The wrench fusion's next state from the pre-step `state`, if it runs.
+fn fused<T: RealField + Copy>(
+    cfg: &Config<T>,
+    state: &State<T>,
+    m_raw: &Measurement<T>,
+    dt: T,
+) -> Option<WrenchFusion<T>> {
+    cfg.wrench_fusion_tau_s.map(|tau_c| {
+        state.wrench_fusion.updated(
+            &cfg.arm,
+            &state.est.theta_k,
+            &state.est.theta_d,
+            &m_raw.q,
+            &m_raw.qd,
+            &m_raw.f_e,
+            cfg.gravity,
+            tau_c,
+            dt,
+        )
+    })
+}
+
+/// Commits the wrench fusion (if it runs): its update from the pre-step `state` (call before
+/// the step's estimates are written), told the torque `tau` applied next.
+#[inline(never)]
+pub(crate) fn commit_wrench<T: RealField + Copy>(
+    cfg: &Config<T>,
+    state: &mut State<T>,
+    m_raw: &Measurement<T>,
+    tau: &nalgebra::Vector6<T>,
+    dt: T,
+) {
+    if let Some(w) = fused(cfg, state, m_raw, dt) {
+        state.wrench_fusion = w.applied(tau, &m_raw.qd);
+    }
+}
