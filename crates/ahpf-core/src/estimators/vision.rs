@@ -145,6 +145,7 @@ impl<T: RealField + Copy> VisionFilter<T> {
     /// `phi_enc` are the current [`encoder_headings`]; `v` the twists the positions are
     /// predicted with. The first frame sets `ô` to the vision headings' offsets.
     #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
     pub fn updated_aided(
         &self,
         z: &[Vector3<T>; 3],

@@ -99,7 +99,9 @@ impl<T: RealField + Copy> WrenchFusion<T> {
     /// The filter after one F/T reading `f_meas`, at joints `q` and rates `qd` (after the
     /// period the last [`Self::applied`] torque acted over), with time constant `tau_c_s` (s)
     /// and period `dt` (s).
+    // Not inlined: its regressors and LU stay off the law's (16 KiB-budget) step frame.
     #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
     pub fn updated(
         &self,
         arm: &DualArm<T>,
