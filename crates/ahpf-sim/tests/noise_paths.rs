@@ -5,8 +5,8 @@
 //! no latency) the default law missed issue 3's squeeze bar (0.5 N RMS) in S1 and S2: the
 //! vision headings alone left 0.52 / 0.82 N, the F/T noise alone 0.43 / 0.46 N (one source at
 //! a time, `estimators::vision` and `estimators::wrench` module docs). The encoder-aided
-//! headings and the F/T–joint-torque wrench fusion of [`Preset::FullWrench`] bring both
-//! under it; each one alone does not (asserted below, so the test fails without either).
+//! headings of [`Preset::FullWrench`] and the (opt-in) F/T–joint-torque wrench fusion bring
+//! both under it; each one alone does not (asserted below, so the test fails without either).
 
 use ahpf_core::ConfigBuilder;
 use ahpf_core::config::Preset;
@@ -41,9 +41,7 @@ fn run(id: ScenarioId, headings: bool, wrench: bool) -> Metrics {
     if !headings {
         b = b.encoder_aided_headings(None);
     }
-    if !wrench {
-        b = b.wrench_fusion(None);
-    }
+    b = b.wrench_fusion(wrench.then_some(ahpf_core::config::WRENCH_FUSION_TAU_S));
     o.config = b.build().expect("config");
     let r = Simulation::new(o)
         .expect("simulation")
@@ -93,7 +91,8 @@ fn twice_readme_noise_meets_the_squeeze_bar_only_with_both_estimators() {
     }
 }
 
-/// The paper preset runs neither estimator (its runs stay bit-identical), the default does.
+/// The paper preset runs neither estimator (its runs stay bit-identical); the default runs the
+/// encoder-aided headings.
 #[test]
 fn the_paper_preset_keeps_raw_headings_and_wrenches() {
     for scheme in [Scheme::Ahpf, Scheme::Chpf] {
@@ -106,6 +105,7 @@ fn the_paper_preset_keeps_raw_headings_and_wrenches() {
             .build()
             .expect("default");
         assert_eq!(d.vision_heading_tau_s(), Some(0.5));
-        assert_eq!(d.wrench_fusion_tau_s(), Some(0.01));
+        // Opt-in for now (`ConfigBuilder::wrench_fusion`).
+        assert_eq!(d.wrench_fusion_tau_s(), None);
     }
 }

@@ -149,8 +149,8 @@ pub const MAX_VISION_LATENCY_S: f64 = 0.01;
 /// ([`ConfigBuilder::encoder_aided_headings`]).
 pub const ENCODER_AIDED_HEADING_TAU_S: f64 = 0.5;
 
-/// The F/T–joint-torque wrench fusion's time constant of [`Preset::FullWrench`], s
-/// ([`ConfigBuilder::wrench_fusion`]).
+/// The F/T–joint-torque wrench fusion's typical time constant, s
+/// ([`ConfigBuilder::wrench_fusion`]; opt-in).
 pub const WRENCH_FUSION_TAU_S: f64 = 0.01;
 
 /// Builds and validates a [`Config`].
@@ -188,7 +188,6 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
                 .detection(ContactDetection::Gated(ContactHysteresis::standard()))
                 .rls(RlsConfig::tared_by_maneuver())
                 .encoder_aided_headings(Some(T::from_subset(&ENCODER_AIDED_HEADING_TAU_S)))
-                .wrench_fusion(Some(T::from_subset(&WRENCH_FUSION_TAU_S)))
                 .identified_payload_if(scheme == Scheme::Ahpf),
         }
     }
@@ -274,8 +273,10 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
     /// ([`crate::estimators::wrench`]): the law's internal and contact forces use the
     /// arms' model wrench `Ĵ⁻ᵀ(τ − Y_dθ̂_d)` plus the F/T-minus-model difference low-passed
     /// with time constant `tau_s`, s; the payload identification keeps the F/T readings
-    /// (`None`: the F/T wrenches as read, the paper's; typical 0.01: white F/T noise ÷4.6;
-    /// part of [`Preset::FullWrench`]).
+    /// (`None`: the F/T wrenches as read, the paper's and, for now, [`Preset::FullWrench`]'s;
+    /// typical [`WRENCH_FUSION_TAU_S`] = 0.01: white F/T noise ÷4.6. On, the 200-draw
+    /// bias-free sweep meets every bar on 100 % of draws (97 % of 60 without), but `tests/soak.rs`
+    /// sees `θ̂_fI` move 12 % more over [300, 600] s than over [0, 300] s, so it is opt-in).
     pub fn wrench_fusion(mut self, tau_s: Option<T>) -> Self {
         self.config.wrench_fusion_tau_s = tau_s;
         self
