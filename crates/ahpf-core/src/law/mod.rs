@@ -126,6 +126,7 @@ impl<T: RealField + Copy> Controller<T> {
             rls: RlsEstimator::new(&self.config.rls, &i.inertial),
             vision: VisionFilter::default(),
             wrench_delay: Default::default(),
+            wrench_fusion: Default::default(),
             dl_ft: T::zero(),
             dl_fi: z3,
             in_contact: false,
@@ -170,8 +171,19 @@ impl<T: RealField + Copy> Controller<T> {
         // returning and committing a candidate: three; the RLS state is ~0.8 KB.)
         let saved = (state.rls, state.est);
         let out = self.run_step(state, m_raw, r, lambda_id, dt);
-        if out.is_err() {
-            (state.rls, state.est) = saved;
+        match &out {
+            Err(_) => (state.rls, state.est) = saved,
+            // The wrench fusion's next state (if it runs), from the pre-step estimates and told
+            // the torque applied next; recomputed here rather than carried through the step
+            // (the step's stack budget is 16 KiB), and only once the step has succeeded.
+            Ok(cmd) => crate::estimators::sensing::commit_wrench(
+                &self.config,
+                &saved.1,
+                &mut state.wrench_fusion,
+                m_raw,
+                &cmd.tau,
+                dt,
+            ),
         }
         out
     }

@@ -1,9 +1,9 @@
-//! The sensing end of a step: the vision pose filter and the wrist-wrench identification
-//! (with a delayed camera, on the wrenches of the instant its frame shows).
+//! The identifying end of a step's sensing: the wrist-wrench identification (with a delayed
+//! camera, on the wrenches of the instant its frame shows). The vision filter, the
+//! encoder-aided headings and the wrench fusion are in [`crate::estimators::sensing`].
 
 use nalgebra::{RealField, Vector2, Vector3};
 
-use crate::estimators::VisionFilter;
 use crate::estimators::latency::WrenchDelay;
 use crate::estimators::rls::RlsSample;
 use crate::surface::SurfacePoint;
@@ -12,29 +12,6 @@ use crate::types::Measurement;
 use super::{Controller, State};
 
 impl<T: RealField + Copy> Controller<T> {
-    /// The vision filter after this measurement and the poses `x_e1, x_e2, x_t` everything
-    /// downstream reads (the filtered ones, or the measured ones without a filter).
-    #[inline(always)]
-    pub(super) fn filtered_poses(
-        &self,
-        state: &State<T>,
-        m_raw: &Measurement<T>,
-        dt: T,
-    ) -> (VisionFilter<T>, [Vector3<T>; 3]) {
-        // Vision pose filter (see `estimators::vision`); everything below reads the filtered
-        // poses `x_e1, x_e2, x_t` (the rest of the measurement is used as given, not copied).
-        match self.config.vision_filter_tau_s {
-            Some(tau) => {
-                let zv = [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t];
-                let v = [m_raw.xd_e[0], m_raw.xd_e[1], m_raw.xd_t];
-                let f = state.vision.updated(&zv, &v, m_raw.vision_fresh, tau, dt);
-                let pose = f.pose;
-                (f, pose)
-            }
-            None => (state.vision, [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t]),
-        }
-    }
-
     /// Updates the RLS in `state` in place with this sample and projects its report onto the
     /// configured bounds (the caller puts the saved RLS back if the step fails). `ring` is the
     /// wrench ring after this sample, `None` without a delayed camera (the caller keeps and

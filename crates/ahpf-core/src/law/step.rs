@@ -47,8 +47,13 @@ impl<T: RealField + Copy> Controller<T> {
         } else {
             m_raw
         };
-        let (vision_next, [x_e1, x_e2, x_t]) = self.filtered_poses(state, m_raw, dt);
-        let m = m_raw;
+        // Vision pose filter (see `estimators::vision`); everything below reads the filtered
+        // poses `x_e1, x_e2, x_t`; with the encoder-aided headings and the wrench fusion the
+        // measurement the law reads is their copy (`estimators::sensing`); the payload
+        // identification keeps the camera twists and the F/T readings of `m_raw`.
+        let sensed = crate::estimators::sensing::sensed(&self.config, state, m_raw, dt);
+        let (vision_next, [x_e1, x_e2, x_t]) = (sensed.vision, sensed.poses);
+        let m = sensed.measurement.as_ref().unwrap_or(m_raw);
         let cfg = &self.config;
         let g = &cfg.gains;
         let lim = &cfg.limits;
@@ -80,8 +85,9 @@ impl<T: RealField + Copy> Controller<T> {
         // Wrist-wrench identification of mass and COM (`sense`).
         // (Only with a delayed camera: the ring is 0.5 KB, and copying it every cycle costs
         // ~1 500 instructions on a Cortex-M7.)
-        let wrench_delay = (cfg.vision_latency_s > zero).then(|| state.wrench_delay.pushed(&m.f_e));
-        self.identify(state, m, wrench_delay.as_ref(), x_t, p1, p2, surf, dt);
+        let wrench_delay =
+            (cfg.vision_latency_s > zero).then(|| state.wrench_delay.pushed(&m_raw.f_e));
+        self.identify(state, m_raw, wrench_delay.as_ref(), x_t, p1, p2, surf, dt);
         let rls_next = &state.rls;
         let (mlo, mhi) = cfg.bounds.mass_kg;
         let inertial = rls_next.estimate();
