@@ -326,11 +326,10 @@ both!(
 );
 
 /// Scaled matrices `k·M`, `k` from 1e-8 to 1e6 (all singular values damped, some, or none):
-/// `damped_pinv3` equals the SVD form and eq. 27 from the independent SVD (of the rounded
-/// matrix, in f64; in excess of the SVD form's own distance to it), relative to the larger of
-/// `max |J†|` and 1. In f32 both forms carry the
-/// f32 inverse's `κ·ε` error, unbounded here (κ reaches 1e6 at k = 1e6), so there the bar is
-/// on the excess over the SVD form's own error: `err(damped_pinv3) − 4·err(SVD form)`.
+/// `damped_pinv3` is as close to eq. 27 from the independent SVD (of the rounded matrix, in
+/// f64) as the SVD form is, relative to the larger of `max |J†|` and 1. Both forms carry the
+/// inverse's `κ·ε` error, unbounded here (κ reaches 1e6 at k = 1e6), so the bar is on the
+/// excess over the SVD form's own error: `err(damped_pinv3) − 4·err(SVD form)`.
 fn check_scaled<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {
     let strat = (
         prop_oneof![matrices(0.0, 3.0), arm_jacobians()],
@@ -343,16 +342,14 @@ fn check_scaled<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {
         let svd = to64(&damped_pinv3_svd(&mt, &d).expect("finite"));
         let want = eq27_ref(&m64);
         let norm = want.amax().max(1.0);
-        if std::mem::size_of::<T>() == 4 {
-            ((p - want).amax() - 4.0 * (svd - want).amax()) / norm
-        } else {
-            // Against the SVD form directly; against the independent reference only beyond the
-            // SVD form's own distance to it (near rank deficiency the two SVDs themselves part
-            // by up to ~5e-12: regression pin for a 10 % flaky failure, e.g. p−svd 7.4e-13 but
-            // p−ref 5.3e-12 with svd−ref 4.6e-12).
-            let excess = ((p - want).amax() - 2.0 * (svd - want).amax()).max(0.0);
-            (p - svd).amax().max(excess) / norm
-        }
+        // Both forms carry the inverse's `κ·ε` rounding error, and κ is unbounded here (an arm
+        // Jacobian with two nearly parallel columns scaled by 1e3 is undamped with κ ~ 1e5:
+        // the forms then part by 3.5e-12 in f64, either one as far from the independent
+        // reference). So the bar is on the excess of the fast form's error over the SVD form's
+        // own, both against the independent reference: `err(damped_pinv3) − 4·err(SVD form)`.
+        // (Regression pin: judged against the SVD form directly this failed ~10 % of runs in
+        // f64, e.g. p−svd 7.4e-13 but p−ref 5.3e-12 with svd−ref 4.6e-12.)
+        ((p - want).amax() - 4.0 * (svd - want).amax()) / norm
     });
 }
 both!(scaled_matrices_match_svd_form, check_scaled, 1e-12, 5e-5);

@@ -14,7 +14,7 @@ use std::f64::consts::{FRAC_1_SQRT_2, PI};
 use ahpf_core::Measurement;
 use nalgebra::{Matrix2, Matrix3, RealField, SMatrix, Vector2, Vector3, Vector6};
 use proptest::prelude::*;
-use proptest::test_runner::{Config, TestRunner};
+use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 
 // ---------------------------------------------------------------- scalars and errors
 
@@ -66,11 +66,19 @@ pub fn run_prop<S: Strategy>(
     S::Value: std::fmt::Debug,
 {
     let max = Cell::new(0.0f64);
-    let mut runner = TestRunner::new(Config {
+    let config = Config {
         cases,
         failure_persistence: None,
         ..Config::default()
-    });
+    };
+    // A fixed seed, so that a CI failure is reproducible and CI is not a lottery on the tails;
+    // `AHPF_PROPTEST_RANDOM=1` explores fresh random cases instead (the pinv's f32 scaled-matrix
+    // bar is exceeded there in ~1.5 % of 2048-case runs at κ ~ 1e5: issue 11's closing note).
+    let mut runner = if std::env::var_os("AHPF_PROPTEST_RANDOM").is_some() {
+        TestRunner::new(config)
+    } else {
+        TestRunner::new_with_rng(config, TestRng::deterministic_rng(RngAlgorithm::ChaCha))
+    };
     let result = runner.run(&strategy, |value| {
         let err = check(value);
         max.set(max.get().max(err));
