@@ -74,7 +74,7 @@ pub fn model_wrenches<T: RealField + Copy>(
     gravity: T,
 ) -> Option<[Vector3<T>; 2]> {
     let trig = arm.trig(q);
-    let y = arm_dynamics_regressors(&trig, q, qd, qd, qdd, gravity);
+    let y = arm_dynamics_regressors(&trig, qd, qd, qdd, gravity);
     let j = arm.jacobian_with(&trig, theta_k);
     let [t1, t2, t3, t4, t5, t6] = [tau[0], tau[1], tau[2], tau[3], tau[4], tau[5]];
     let taus = [Vector3::new(t1, t2, t3), Vector3::new(t4, t5, t6)];
@@ -177,7 +177,7 @@ mod tests {
         let z = Vector6::zeros();
         let f = [Vector3::new(3.0, -2.0, 0.4), Vector3::new(-1.0, 5.0, -0.2)];
         let trig = arm.trig(&q);
-        let y = arm_dynamics_regressors(&trig, &q, &z, &z, &z, 9.81);
+        let y = arm_dynamics_regressors(&trig, &z, &z, &z, 9.81);
         let j = arm.jacobian(&theta_k, &q);
         let t1 = y[0].mul(&theta_d[0]) + j[0].transpose() * f[0];
         let t2 = y[1].mul(&theta_d[1]) + j[1].transpose() * f[1];
@@ -199,7 +199,7 @@ mod tests {
         let q = Vector6::new(1.0, 1.5, 0.1, -1.0, -1.5, -0.1);
         let z = Vector6::zeros();
         let trig = arm.trig(&q);
-        let y = arm_dynamics_regressors(&trig, &q, &z, &z, &z, 9.81);
+        let y = arm_dynamics_regressors(&trig, &z, &z, &z, 9.81);
         let j = arm.jacobian(&theta_k, &q);
         let torque = |f: [Vector3<f64>; 2]| {
             let t1 = y[0].mul(&theta_d[0]) + j[0].transpose() * f[0];

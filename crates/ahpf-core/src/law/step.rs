@@ -282,7 +282,7 @@ impl<T: RealField + Copy> Controller<T> {
         let s = reference::sliding(&qd_r, &m.qd, cfg.sliding, &jpinv, &geom.g);
 
         // Regressors (eqs. 35–40).
-        let y_d = arm_dynamics_regressors(&trig, &m.q, &m.qd, &qd_r, &qdd_r, gravity);
+        let y_d = arm_dynamics_regressors(&trig, &m.qd, &qd_r, &qdd_r, gravity);
         let xdd_or = geom.tip_map_dot_times(omega, &xd_tr) + geom.tip_map * xdd_tr;
         let y_jod = object_regressor_with(&trig, &geom.p, &xdd_or, gravity);
         let (lam_t, lam_i) = match cfg.feedforward {

@@ -29,12 +29,11 @@ pub fn arm_dynamics_regressor<T: RealField + Copy>(
 }
 
 /// [`arm_dynamics_regressor`] for both arms from the trigonometry of [`DualArm::trig`](crate::kinematics::DualArm::trig), in
-/// the compact form the law multiplies with ([`ArmRegressor`]). `_q` (the joint angles the
-/// trigonometry was formed at) is not read: the relative angles come from `trig` too.
+/// the compact form the law multiplies with ([`ArmRegressor`]); the relative angles' sines
+/// and cosines come from `trig` too, so the joint angles are not needed.
 #[inline]
 pub fn arm_dynamics_regressors<T: RealField + Copy>(
     trig: &DualTrig<T>,
-    _q: &Vector6<T>,
     qd: &Vector6<T>,
     qd_r: &Vector6<T>,
     qdd_r: &Vector6<T>,
