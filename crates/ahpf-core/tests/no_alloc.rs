@@ -125,20 +125,32 @@ const STACK_BYTES: usize = 16 * 1024;
 const STACK_BYTES: usize = 64 * 1024;
 
 /// 2000 steps (free space, then contact) on a thread whose whole stack is `STACK_BYTES`;
-/// controller, state and inputs live on the heap, so the stack holds `step`'s frames only.
+/// controller, state and inputs live on the heap (the state built before the thread starts:
+/// `initial_state` returns its 7.4 KB by value), so the stack holds `step`'s frames only.
 /// An overflow aborts the test binary.
 fn check_small_stack<T: RealField + Copy + Send + 'static>(name: &str, _tol: f64) {
+    small_stack::<T>(name, ConfigBuilder::paper(Scheme::Ahpf));
+}
+
+/// The same with the default law, whose step also commits the joint-torque bias fit and its
+/// fusion with the RLS (`estimators::grasp_bias`).
+fn check_small_stack_full_wrench<T: RealField + Copy + Send + 'static>(name: &str, _tol: f64) {
+    small_stack::<T>(
+        name,
+        ConfigBuilder::preset(ahpf_core::config::Preset::FullWrench, Scheme::Ahpf),
+    );
+}
+
+fn small_stack<T: RealField + Copy + Send + 'static>(name: &str, b: ConfigBuilder<T>) {
     let data: Vec<_> = (0..2000)
         .map(|k| scenario_inputs::<T>(k, 1e-3, k >= 1000))
         .collect();
-    let ctl = Box::new(Controller::new(
-        ConfigBuilder::paper(Scheme::Ahpf).build().expect("config"),
-    ));
+    let ctl = Box::new(Controller::new(b.build().expect("config")));
+    let mut st = Box::new(ctl.initial_state());
     let handle = std::thread::Builder::new()
         .name("small-stack".into())
         .stack_size(STACK_BYTES)
         .spawn(move || {
-            let mut st = Box::new(ctl.initial_state());
             let dt: T = t(1e-3);
             let mut ok = 0usize;
             for (m, r) in &data {
@@ -156,6 +168,12 @@ fn check_small_stack<T: RealField + Copy + Send + 'static>(name: &str, _tol: f64
 both!(
     steps_run_on_a_16_kib_stack_in_release,
     check_small_stack,
+    0.0,
+    0.0
+);
+both!(
+    default_law_steps_run_on_a_16_kib_stack_in_release,
+    check_small_stack_full_wrench,
     0.0,
     0.0
 );

@@ -5,6 +5,7 @@ use nalgebra::RealField;
 
 use super::*;
 use crate::error::ConfigError;
+use crate::estimators::GraspBiasConfig;
 
 /// Builds and validates a [`Config`].
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,7 +42,8 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
                 .detection(ContactDetection::Gated(ContactHysteresis::standard()))
                 .rls(RlsConfig::tared_by_maneuver())
                 .encoder_aided_headings(Some(T::from_subset(&ENCODER_AIDED_HEADING_TAU_S)))
-                .identified_payload_if(scheme == Scheme::Ahpf),
+                .identified_payload_if(scheme == Scheme::Ahpf)
+                .grasp_bias((scheme == Scheme::Ahpf).then(GraspBiasConfig::standard)),
         }
     }
 
@@ -132,6 +134,14 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
     /// sees `θ̂_fI` move 12 % more over [300, 600] s than over [0, 300] s, so it is opt-in).
     pub fn wrench_fusion(mut self, tau_s: Option<T>) -> Self {
         self.config.wrench_fusion_tau_s = tau_s;
+        self
+    }
+    /// The F/T bias along the grasp line identified from the arms' joint torques
+    /// ([`crate::estimators::grasp_bias`]) and removed from the measured squeeze: the one
+    /// bias direction the wrist-wrench identification cannot see (`None`: off, the paper's;
+    /// [`Preset::FullWrench`]'s AHPF: [`GraspBiasConfig::standard`]).
+    pub fn grasp_bias(mut self, cfg: Option<GraspBiasConfig<T>>) -> Self {
+        self.config.grasp_bias = cfg;
         self
     }
     /// Sets the camera's known latency, s: each vision pose is predicted over it with its
@@ -315,6 +325,9 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
             && !(tau.is_finite() && tau > T::zero())
         {
             return Err(ConfigError::NotPositive("wrench_fusion_tau_s"));
+        }
+        if let Some(gb) = &cfg.grasp_bias {
+            gb.validate()?;
         }
         let lat = cfg.vision_latency_s;
         if !lat.is_finite() {

@@ -43,6 +43,7 @@ pub struct Config<T: RealField + Copy> {
     pub(crate) vision_filter_tau_s: Option<T>,
     pub(crate) vision_heading_tau_s: Option<T>,
     pub(crate) wrench_fusion_tau_s: Option<T>,
+    pub(crate) grasp_bias: Option<crate::estimators::GraspBiasConfig<T>>,
     pub(crate) vision_latency_s: T,
     pub(crate) internal: InternalControl<T>,
     pub(crate) position_error: PositionError,
@@ -112,6 +113,11 @@ impl<T: RealField + Copy> Config<T> {
     /// read) ([`crate::estimators::wrench`]).
     pub fn wrench_fusion_tau_s(&self) -> Option<T> {
         self.wrench_fusion_tau_s
+    }
+    /// The joint-torque identification of the F/T bias along the grasp line
+    /// ([`crate::estimators::grasp_bias`]; `None`: off).
+    pub fn grasp_bias(&self) -> Option<&crate::estimators::GraspBiasConfig<T>> {
+        self.grasp_bias.as_ref()
     }
     /// The vision latency the poses are predicted over, s (0: none).
     pub fn vision_latency_s(&self) -> T {

@@ -135,6 +135,7 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
                 vision_filter_tau_s: Some(c(0.02)),
                 vision_heading_tau_s: None,
                 wrench_fusion_tau_s: None,
+                grasp_bias: None,
                 vision_latency_s: T::zero(),
                 internal: InternalControl::Squeeze,
                 position_error: PositionError::Full,

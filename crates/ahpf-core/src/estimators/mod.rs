@@ -4,6 +4,7 @@
 
 pub mod com;
 pub mod contact;
+pub mod grasp_bias;
 pub mod latency;
 pub mod rls;
 pub(crate) mod sensing;
@@ -12,6 +13,7 @@ pub mod wrench;
 
 pub use com::{ComEstimator, ComGains};
 pub use contact::contact_force_estimate;
+pub use grasp_bias::{GraspBiasConfig, GraspBiasEstimator};
 pub use rls::{InertialEstimate, RlsConfig, RlsEstimator};
 pub use vision::VisionFilter;
 pub use wrench::WrenchFusion;

@@ -97,3 +97,29 @@ pub(crate) fn commit_wrench<T: RealField + Copy>(
         *wf = w.applied(tau, &m_raw.qd);
     }
 }
+
+/// Commits the joint-torque grasp-bias fit `gb` (if it runs): this period's rows, fused with
+/// the RLS `rls` after the step, told the torque `tau` applied next. Called once the step has
+/// succeeded.
+#[inline(never)]
+pub(crate) fn commit_grasp_bias<T: RealField + Copy>(
+    cfg: &Config<T>,
+    rls: &super::RlsEstimator<T>,
+    gb: &mut super::GraspBiasEstimator<T>,
+    m_raw: &Measurement<T>,
+    tau: &nalgebra::Vector6<T>,
+    dt: T,
+) {
+    if let Some(c) = &cfg.grasp_bias {
+        let ahead;
+        let m = if cfg.vision_latency_s > T::zero() {
+            ahead = super::latency::predicted(m_raw, cfg.vision_latency_s);
+            &ahead
+        } else {
+            m_raw
+        };
+        gb.update(c, &cfg.arm, m, cfg.gravity, dt);
+        gb.fuse_with(rls);
+        gb.apply(tau, &m_raw.qd);
+    }
+}

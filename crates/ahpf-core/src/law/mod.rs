@@ -127,6 +127,15 @@ impl<T: RealField + Copy> Controller<T> {
             vision: VisionFilter::default(),
             wrench_delay: Default::default(),
             wrench_fusion: Default::default(),
+            grasp_bias: crate::estimators::GraspBiasEstimator::new(
+                &i.theta_d,
+                &i.theta_k,
+                &self
+                    .config
+                    .grasp_bias
+                    .unwrap_or_else(crate::estimators::GraspBiasConfig::standard),
+                self.config.rls.bias_frame,
+            ),
             dl_ft: T::zero(),
             dl_fi: z3,
             in_contact: false,
@@ -176,14 +185,24 @@ impl<T: RealField + Copy> Controller<T> {
             // The wrench fusion's next state (if it runs), from the pre-step estimates and told
             // the torque applied next; recomputed here rather than carried through the step
             // (the step's stack budget is 16 KiB), and only once the step has succeeded.
-            Ok(cmd) => crate::estimators::sensing::commit_wrench(
-                &self.config,
-                &saved.1,
-                &mut state.wrench_fusion,
-                m_raw,
-                &cmd.tau,
-                dt,
-            ),
+            Ok(cmd) => {
+                crate::estimators::sensing::commit_wrench(
+                    &self.config,
+                    &saved.1,
+                    &mut state.wrench_fusion,
+                    m_raw,
+                    &cmd.tau,
+                    dt,
+                );
+                crate::estimators::sensing::commit_grasp_bias(
+                    &self.config,
+                    &state.rls,
+                    &mut state.grasp_bias,
+                    m_raw,
+                    &cmd.tau,
+                    dt,
+                );
+            }
         }
         out
     }

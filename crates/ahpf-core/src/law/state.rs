@@ -158,6 +158,7 @@ pub struct State<T: RealField + Copy> {
     pub(crate) vision: VisionFilter<T>,
     pub(crate) wrench_delay: crate::estimators::latency::WrenchDelay<T>,
     pub(crate) wrench_fusion: crate::estimators::WrenchFusion<T>,
+    pub(crate) grasp_bias: crate::estimators::GraspBiasEstimator<T>,
     pub(crate) dl_ft: T,
     pub(crate) dl_fi: Vector3<T>,
     pub(crate) in_contact: bool,
@@ -171,6 +172,11 @@ impl<T: RealField + Copy> State<T> {
     /// Every adaptive estimate.
     pub fn estimates(&self) -> &Estimates<T> {
         &self.est
+    }
+    /// The joint-torque identification of the grasp-line F/T bias (at its prior unless
+    /// [`crate::Config::grasp_bias`] is on).
+    pub fn grasp_bias(&self) -> &crate::estimators::GraspBiasEstimator<T> {
+        &self.grasp_bias
     }
     /// The eq. 19 estimator state.
     pub fn com_estimator(&self) -> &ComEstimator<T> {

@@ -124,6 +124,18 @@ impl<T: RealField + Copy> Controller<T> {
         let geom = GraspGeometry::new(&p1, &p2, &pt, &x_o)
             .ok_or(StepError::GraspInconsistent { distance_m: 0.0 })?;
         let f_e6 = join(&m.f_e[0], &m.f_e[1]);
+        // The F/T biases fused from the joint torques and the RLS (pre-step;
+        // `estimators::grasp_bias`), removed from the internal-wrench measurement only: the
+        // internal components see only their internal part, which the joint torques resolve.
+        let f_e6 = if cfg.grasp_bias.is_some() {
+            let h = crate::estimators::vision::encoder_headings(&cfg.arm, &m.q);
+            let two = T::one() + T::one();
+            f_e6 - state
+                .grasp_bias
+                .internal_correction(&[h[0], h[1]], &p1, &p2, two)
+        } else {
+            f_e6
+        };
 
         // Internal wrench (eq. 13, or every internal direction).
         let (l_scale, columns) = match cfg.internal {
