@@ -5,7 +5,7 @@
 //! no latency) the default law missed issue 3's squeeze bar (0.5 N RMS) in S1 and S2: the
 //! vision headings alone left 0.52 / 0.82 N, the F/T noise alone 0.43 / 0.46 N (one source at
 //! a time, `estimators::vision` and `estimators::wrench` module docs). The encoder-aided
-//! headings of [`Preset::FullWrench`] and the (opt-in) F/T–joint-torque wrench fusion bring
+//! headings and the F/T–joint-torque wrench fusion of [`Preset::FullWrench`]'s AHPF bring
 //! both under it; each one alone does not (asserted below, so the test fails without either).
 
 use ahpf_core::ConfigBuilder;
@@ -92,7 +92,8 @@ fn twice_readme_noise_meets_the_squeeze_bar_only_with_both_estimators() {
 }
 
 /// The paper preset runs neither estimator (its runs stay bit-identical); the default runs the
-/// encoder-aided headings.
+/// encoder-aided headings, and its AHPF the wrench fusion (whose arm model is the AHPF's
+/// joint-torque identification, `estimators::grasp_bias`; CHPF has none).
 #[test]
 fn the_paper_preset_keeps_raw_headings_and_wrenches() {
     for scheme in [Scheme::Ahpf, Scheme::Chpf] {
@@ -105,7 +106,8 @@ fn the_paper_preset_keeps_raw_headings_and_wrenches() {
             .build()
             .expect("default");
         assert_eq!(d.vision_heading_tau_s(), Some(0.5));
-        // Opt-in for now (`ConfigBuilder::wrench_fusion`).
-        assert_eq!(d.wrench_fusion_tau_s(), None);
+        let fusion = (scheme == Scheme::Ahpf).then_some(0.01);
+        assert_eq!(d.wrench_fusion_tau_s(), fusion);
+        assert_eq!(d.grasp_bias().is_some(), scheme == Scheme::Ahpf);
     }
 }

@@ -43,7 +43,10 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
                 .rls(RlsConfig::tared_by_maneuver())
                 .encoder_aided_headings(Some(T::from_subset(&ENCODER_AIDED_HEADING_TAU_S)))
                 .identified_payload_if(scheme == Scheme::Ahpf)
-                .grasp_bias((scheme == Scheme::Ahpf).then(GraspBiasConfig::standard)),
+                .grasp_bias((scheme == Scheme::Ahpf).then(GraspBiasConfig::standard))
+                .wrench_fusion(
+                    (scheme == Scheme::Ahpf).then(|| T::from_subset(&WRENCH_FUSION_TAU_S)),
+                ),
         }
     }
 
@@ -126,12 +129,15 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
     }
     /// Wrist wrenches fused from the F/T sensors and the joint torques
     /// ([`crate::estimators::wrench`]): the law's internal and contact forces use the
-    /// arms' model wrench `Ĵ⁻ᵀ(τ − Y_dθ̂_d)` plus the F/T-minus-model difference low-passed
+    /// arms' model wrench `Ĵ⁻ᵀ(τ − Y_dθ_d)` plus the F/T-minus-model difference low-passed
     /// with time constant `tau_s`, s; the payload identification keeps the F/T readings
-    /// (`None`: the F/T wrenches as read, the paper's and, for now, [`Preset::FullWrench`]'s;
-    /// typical [`WRENCH_FUSION_TAU_S`] = 0.01: white F/T noise ÷4.6. On, the 200-draw
-    /// bias-free sweep meets every bar on 100 % of draws (97 % of 60 without), but `tests/soak.rs`
-    /// sees `θ̂_fI` move 12 % more over [300, 600] s than over [0, 300] s, so it is opt-in).
+    /// (`None`: the F/T wrenches as read, the paper's; typical [`WRENCH_FUSION_TAU_S`] = 0.01:
+    /// white F/T noise ÷4.6; on in [`Preset::FullWrench`]'s AHPF). The model is the
+    /// joint-torque fit's identified arm parameters and vision-fitted lengths when
+    /// [`Self::grasp_bias`] runs, else the law's adaptive `θ̂_d`, `θ̂_k`: with the adaptive
+    /// ones the fusion closes a loop through the adaptation, and `tests/soak.rs` saw `θ̂_fI`
+    /// move 12–18 % more over [300, 600] s than over [0, 300] s on three noise seeds (with the
+    /// identified model it does not).
     pub fn wrench_fusion(mut self, tau_s: Option<T>) -> Self {
         self.config.wrench_fusion_tau_s = tau_s;
         self

@@ -47,7 +47,14 @@ pub(crate) fn sensed<T: RealField + Copy>(
         }
         (None, None) => (state.vision, zv, None),
     };
-    if let Some(w) = fused(cfg, &state.est, &state.wrench_fusion, m_raw, dt) {
+    if let Some(w) = fused(
+        cfg,
+        &state.est,
+        &state.grasp_bias,
+        &state.wrench_fusion,
+        m_raw,
+        dt,
+    ) {
         let mut m = measurement.unwrap_or(*m_raw);
         m.f_e = w.wrench;
         measurement = Some(m);
@@ -59,19 +66,28 @@ pub(crate) fn sensed<T: RealField + Copy>(
     }
 }
 
-/// The wrench fusion `wf`'s next state with the pre-step estimates `est`, if it runs.
+/// The wrench fusion `wf`'s next state, if it runs: its model wrench from the joint-torque
+/// fit's arm parameters and vision-fitted lengths when that fit runs
+/// ([`super::grasp_bias`]: identified, not driven by the tracking error, so the fusion does not
+/// close a loop through the law's adaptation), otherwise from the law's pre-step estimates
+/// `est`.
 fn fused<T: RealField + Copy>(
     cfg: &Config<T>,
     est: &Estimates<T>,
+    gb: &super::GraspBiasEstimator<T>,
     wf: &WrenchFusion<T>,
     m_raw: &Measurement<T>,
     dt: T,
 ) -> Option<WrenchFusion<T>> {
     cfg.wrench_fusion_tau_s.map(|tau_c| {
+        let (theta_k, theta_d) = match cfg.grasp_bias {
+            Some(_) => (gb.lengths(), gb.theta_d()),
+            None => (est.theta_k, est.theta_d),
+        };
         wf.updated(
             &cfg.arm,
-            &est.theta_k,
-            &est.theta_d,
+            &theta_k,
+            &theta_d,
             &m_raw.q,
             &m_raw.qd,
             &m_raw.f_e,
@@ -88,12 +104,13 @@ fn fused<T: RealField + Copy>(
 pub(crate) fn commit_wrench<T: RealField + Copy>(
     cfg: &Config<T>,
     est: &Estimates<T>,
+    gb: &super::GraspBiasEstimator<T>,
     wf: &mut WrenchFusion<T>,
     m_raw: &Measurement<T>,
     tau: &nalgebra::Vector6<T>,
     dt: T,
 ) {
-    if let Some(w) = fused(cfg, est, wf, m_raw, dt) {
+    if let Some(w) = fused(cfg, est, gb, wf, m_raw, dt) {
         *wf = w.applied(tau, &m_raw.qd);
     }
 }

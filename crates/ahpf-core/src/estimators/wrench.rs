@@ -14,7 +14,9 @@
 //! `F̂_ei,model = Ĵ_i⁻ᵀ (τ_i − Y_d,i(q_i, q̇_i, q̇_i, q̈_i) θ̂_d,i)`,
 //!
 //! with the torque applied over the last period, `q̈` the encoder rate's difference over it,
-//! and the law's estimated lengths `θ̂_k` and dynamics `θ̂_d` (the momentum-free form of the
+//! and the arm model: the joint-torque fit's identified `θ_d` and vision-fitted lengths when
+//! [`super::grasp_bias`] runs (the default law's AHPF), else the law's estimated lengths `θ̂_k`
+//! and dynamics `θ̂_d` (the momentum-free form of the
 //! model-based external-force estimates of A. De Luca, R. Mattone, *ICRA* 2005). It is exact
 //! where the model is: its error is the arms' model error (gravity and inertia of
 //! mis-estimated links), large (link masses ×0.6–1.5: ~10 N) but slow, a function of the

@@ -189,6 +189,7 @@ impl<T: RealField + Copy> Controller<T> {
                 crate::estimators::sensing::commit_wrench(
                     &self.config,
                     &saved.1,
+                    &state.grasp_bias,
                     &mut state.wrench_fusion,
                     m_raw,
                     &cmd.tau,
