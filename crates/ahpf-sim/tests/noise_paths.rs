@@ -59,8 +59,11 @@ fn squeeze(m: &Metrics) -> f64 {
 ///
 /// | | both | headings only | wrench only | neither |
 /// |---|---|---|---|---|
-/// | S1 | 0.27 | 0.49 | 0.60 | 0.70 |
+/// | S1 | 0.26 | 0.49 | 0.57 | 0.70 |
 /// | S2 | 0.19 | 0.49 | 0.83 | 0.93 |
+///
+/// (The wrench fusion's arm model is the joint-torque identification's; with the law's
+/// adaptive one it was 0.27 / 0.19 both and 0.60 / 0.83 alone.)
 ///
 /// Asserted: both clear the bar by 30 %, neither and the wrench fusion alone miss it, and
 /// the pair is clearly better than the headings alone (which sit at the bar).
