@@ -8,11 +8,13 @@
 //!
 //! `cargo test --release -p ahpf-sim --test grasp_bias -- --nocapture` prints every run.
 
+mod common;
+
 use ahpf_core::config::{ConfigBuilder, Preset};
 use ahpf_sim::runner::{RunOptions, Scheme, Simulation};
 use ahpf_sim::scenario::ScenarioId;
 use ahpf_sim::sensors::SensorConfig;
-use ahpf_sim::trace::Trace;
+use common::run_all;
 use nalgebra::{Vector2, Vector6};
 
 /// 2 N / 0.2 N·m on each wrist, opposed: all of it in the wrist-to-wrist difference.
@@ -49,17 +51,7 @@ fn run(id: ScenarioId, sensors: SensorConfig, with_estimator: bool) -> Outcome {
     opts.sensors = sensors;
     let lengths = opts.plant.params.link_lengths_m;
     let mut sim = Simulation::new(opts).expect("simulation");
-    let mut trace = Trace::default();
-    let mut fault = None;
-    for _ in 0..sim.total_steps() {
-        match sim.step().expect("plant") {
-            Ok(s) => trace.push(&s),
-            Err(e) => {
-                fault = Some((sim.time_s(), e));
-                break;
-            }
-        }
-    }
+    let r = sim.run_to_end(None).expect("run");
     let truth = sim.plant_state();
     let p1 = Vector2::new(truth.x_e[0][0], truth.x_e[0][1]);
     let p2 = Vector2::new(truth.x_e[1][0], truth.x_e[1][1]);
@@ -74,8 +66,7 @@ fn run(id: ScenarioId, sensors: SensorConfig, with_estimator: bool) -> Outcome {
         .map(|i| (l[i] - lengths[i % 3]).abs())
         .fold(0.0, f64::max);
     let squeeze_bias_err = gb.squeeze_bias(&phi, &p1, &p2) - f.dot(&b6);
-    let faulted = fault.is_some();
-    let r = sim.finish(trace, fault, None);
+    let faulted = r.fault.is_some();
     Outcome {
         squeeze_rms: r.metrics.internal_force_rms_n.unwrap_or(f64::NAN),
         other_rms: r.metrics.internal_other_rms.unwrap_or(f64::NAN),
@@ -84,19 +75,6 @@ fn run(id: ScenarioId, sensors: SensorConfig, with_estimator: bool) -> Outcome {
         length_err_m,
         faulted,
     }
-}
-
-/// Runs the jobs on two threads (the machine has two cores), keeping their order.
-fn run_all<J: Send + Sync, R: Send>(jobs: &[J], f: impl Fn(&J) -> R + Sync) -> Vec<R> {
-    let half = jobs.len().div_ceil(2);
-    std::thread::scope(|s| {
-        let (a, b) = jobs.split_at(half);
-        let ha = s.spawn(|| a.iter().map(&f).collect::<Vec<_>>());
-        let hb = s.spawn(|| b.iter().map(&f).collect::<Vec<_>>());
-        let mut out = ha.join().expect("thread");
-        out.extend(hb.join().expect("thread"));
-        out
-    })
 }
 
 fn readme(bias: [[f64; 3]; 2], seed: u64) -> SensorConfig {

@@ -7,11 +7,14 @@
 //!
 //! `cargo test --release -p ahpf-sim --test rls_tare -- --nocapture` prints every run.
 
+mod common;
+
 use ahpf_core::estimators::RlsConfig;
 use ahpf_sim::runner::{Preset, RunOptions, Scheme, Simulation};
 use ahpf_sim::scenario::ScenarioId;
 use ahpf_sim::sensors::SensorConfig;
 use ahpf_sim::trace::Trace;
+use common::run_all;
 use nalgebra::{Matrix2, Vector2, Vector3};
 
 /// The README's noise (vision 0.1 mm / 1 mrad / 0.5 mm/s, F/T 0.5 N / 0.05 N·m) and the given
@@ -99,19 +102,6 @@ fn run_with(opts: RunOptions) -> Outcome {
 /// The default law, AHPF (it runs the tare).
 fn default_law(id: ScenarioId) -> RunOptions {
     RunOptions::new(id, Scheme::Ahpf).expect("options")
-}
-
-/// Runs the jobs on two threads (the machine has two cores), keeping their order.
-fn run_all<J: Send + Sync, R: Send>(jobs: &[J], f: impl Fn(&J) -> R + Sync) -> Vec<R> {
-    let half = jobs.len().div_ceil(2);
-    std::thread::scope(|s| {
-        let (a, b) = jobs.split_at(half);
-        let ha = s.spawn(|| a.iter().map(&f).collect::<Vec<_>>());
-        let hb = s.spawn(|| b.iter().map(&f).collect::<Vec<_>>());
-        let mut out = ha.join().expect("thread");
-        out.extend(hb.join().expect("thread"));
-        out
-    })
 }
 
 fn print(label: &str, o: &Outcome) {

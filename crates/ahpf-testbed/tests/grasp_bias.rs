@@ -6,6 +6,8 @@
 //! the vertical bias (a point mass at the wrist to the joint torques) near its prior, and
 //! report a 1σ that covers its error.
 
+mod common;
+
 use ahpf_core::GRAVITY_M_PER_S2;
 use ahpf_core::config::paper_system as ps;
 use ahpf_core::estimators::rls::BiasFrame;
@@ -14,24 +16,8 @@ use ahpf_core::kinematics::DualArm;
 use ahpf_core::regressors::arm_dynamics_parameters;
 use ahpf_core::types::Measurement;
 use ahpf_testbed::plant::Arm3R;
+use common::Rng;
 use nalgebra::{SVector, Vector3, Vector6};
-
-/// xorshift64* (as `tests/plant.rs`) with a Box–Muller normal.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let u = self.next().max(1e-300);
-        let v = self.next();
-        (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos()
-    }
-}
 
 const BIAS: [[f64; 3]; 2] = [[2.0, -1.5, 0.2], [-1.8, 1.0, -0.15]];
 const DT: f64 = 1e-3;
@@ -152,12 +138,27 @@ fn exact_readings_give_the_lengths_and_the_grasp_line_and_torque_biases() {
     let b = f.est.joint_torque_bias(&f.phi);
     let sd = f.est.bias_std();
     for i in 0..2 {
-        eprintln!("arm {i}: bias {:?} (true {:?}), 1σ {:?}", b[i], BIAS[i], sd[i]);
-        assert!((b[i].x - BIAS[i][0]).abs() < 0.02, "b_x arm {i}: {}", b[i].x);
-        assert!((b[i].z - BIAS[i][2]).abs() < 0.005, "τ_b arm {i}: {}", b[i].z);
+        eprintln!(
+            "arm {i}: bias {:?} (true {:?}), 1σ {:?}",
+            b[i], BIAS[i], sd[i]
+        );
+        assert!(
+            (b[i].x - BIAS[i][0]).abs() < 0.02,
+            "b_x arm {i}: {}",
+            b[i].x
+        );
+        assert!(
+            (b[i].z - BIAS[i][2]).abs() < 0.005,
+            "τ_b arm {i}: {}",
+            b[i].z
+        );
         // The vertical bias is a point mass at the wrist to the joint torques: it stays near
         // its prior (2 N).
-        assert!(sd[i].y > 0.5, "b_y arm {i} should stay unidentified: 1σ {}", sd[i].y);
+        assert!(
+            sd[i].y > 0.5,
+            "b_y arm {i} should stay unidentified: 1σ {}",
+            sd[i].y
+        );
     }
 }
 
@@ -183,7 +184,10 @@ fn reported_one_sigma_covers_the_bias_error_under_ft_noise() {
     }
     let rms_z = (z2 / total as f64).sqrt();
     eprintln!("inside 2σ: {inside}/{total}, RMS(error/σ) {rms_z:.2}");
-    assert!(inside as f64 >= 0.85 * total as f64, "{inside}/{total} inside 2σ");
+    assert!(
+        inside as f64 >= 0.85 * total as f64,
+        "{inside}/{total} inside 2σ"
+    );
     // Not grossly conservative either.
     assert!(rms_z > 0.2, "RMS(error/σ) {rms_z}");
 }

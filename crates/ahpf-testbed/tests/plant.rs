@@ -2,40 +2,18 @@
 //! `regressors.md` §1, the model the plant used before it had its own) and against physics
 //! (energy conservation of a free arm); its geometry against the paper system.
 
+mod common;
+
 use ahpf_core::GRAVITY_M_PER_S2;
 use ahpf_core::config::paper_system as ps;
 use ahpf_core::kinematics::{ArmBase, DualArm, forward_kinematics, jacobian, jacobian_dot};
 use ahpf_core::regressors::{arm_dynamics_parameters, arm_dynamics_regressor, arm_mass_matrix};
 use ahpf_testbed::plant::Arm3R;
+use common::Rng;
 use nalgebra::{Matrix3, Vector3};
 
 fn v3(a: [f64; 3]) -> Vector3<f64> {
     Vector3::new(a[0], a[1], a[2])
-}
-
-/// A small deterministic generator (xorshift64*, Vigna 2016) for the random states. Not
-/// proptest: as a dev-dependency it turns on `num-traits/std`, which swaps libm's `f32`
-/// functions for the host libc's in every test of this crate, and the closed-loop test must
-/// run the same math as the embedded builds (`tests/closed_loop.rs`).
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.next()
-    }
-    fn v3(&mut self, lim: [f64; 3]) -> Vector3<f64> {
-        Vector3::new(
-            self.uniform(-lim[0], lim[0]),
-            self.uniform(-lim[1], lim[1]),
-            self.uniform(-lim[2], lim[2]),
-        )
-    }
 }
 
 const CASES: usize = 2000;
