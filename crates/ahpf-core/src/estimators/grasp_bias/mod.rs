@@ -213,7 +213,7 @@ impl<T: RealField + Copy> GraspBiasEstimator<T> {
 
     /// Each wrist's bias `(N, N, N·m)` in world axes at the wrist headings `phi` (rad; used
     /// with [`BiasFrame::Wrist`] only), fused with the RLS's at the last closed block
-    /// ([`Self::fused_with`]): subtract it from the F/T reading.
+    /// ([`Self::fuse_with`]): subtract it from the F/T reading.
     pub fn bias_wrenches(&self, phi: &[T; 2]) -> [Vector3<T>; 2] {
         self.in_world([head3(&self.fused), tail3(&self.fused)], phi)
     }

@@ -283,7 +283,7 @@ impl<T: RealField + Copy> RlsEstimator<T> {
     /// [`Self::covariance`] with the residual scale floored at 1: never more confident than
     /// the assumed noise (with exact sensors the scale goes to 0 and the covariance with it,
     /// leaving only the model's mismatch, which it does not describe). What
-    /// [`crate::estimators::GraspBiasEstimator::fused_with`] weights the RLS by.
+    /// [`crate::estimators::GraspBiasEstimator::fuse_with`] weights the RLS by.
     pub fn covariance_at_least_assumed(&self) -> SMatrix<T, RLS_PARAMS, RLS_PARAMS> {
         self.cov * self.scale.var.max(T::one())
     }
