@@ -160,10 +160,10 @@ fn s1_with_noise_and_bias_identifies_mass_within_0_5_pct_and_com_within_0_5_mm()
 /// seeds): the contact-force error RMS against the plant's penalty force over [5, 10] s.
 /// The bias costs nothing measurable (the RLS sees `B − m g⃗` in free space before contact
 /// and the contact estimate subtracts `B̂ − m̂ g⃗`): asserted to within 0.01 N of the
-/// bias-free run. What is left is the sensor noise passing the law's loops, at 0.18–0.21 N
-/// here, so the 0.2 N is printed, and asserted with the margin of today's level
-/// (0.25 N): with exact vision the F/T noise alone gives 0.12 N, while 1 mrad of vision
-/// heading noise alone gives 0.16 N (the law's heading loop, not the estimator).
+/// bias-free run. What is left is the sensor noise passing the law's loops: 0.18–0.21 N before
+/// the default law fused the F/T readings with the arms' identified model wrench
+/// (`estimators::wrench`, `estimators::grasp_bias`), 0.105–0.118 N since; the 0.2 N
+/// is asserted.
 #[test]
 fn s2_s3_contact_force_error_with_bias_is_the_noise_only_error() {
     let mut jobs = Vec::new();
@@ -188,10 +188,7 @@ fn s2_s3_contact_force_error_with_bias_is_the_noise_only_error() {
             c <= base + 0.01,
             "{id:?} {name} {seed}: {c} N vs {base} N without bias"
         );
-        if c > 0.2 {
-            eprintln!("{id:?} {name} {seed}: contact RMS {c:.3} N above the issue's 0.2 N");
-        }
-        assert!(c <= 0.25, "{id:?} {name} {seed}: contact RMS {c} N");
+        assert!(c <= 0.2, "{id:?} {name} {seed}: contact RMS {c} N");
     }
 }
 
