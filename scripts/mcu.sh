@@ -9,7 +9,8 @@
 # Needs Debian 12 (bookworm) packages, installed here if missing (as root, or through sudo):
 # rustc-web + cargo-web (rustc/cargo 1.96 with the ARM backend), rust-web-src (the library
 # source `-Z build-std` compiles `core` from), libstd-rust-web-dev, lld-22 (Debian's rust-lld
-# points at it), qemu-system-arm (MPS2 boards). See mcu/README.md and
+# points at it), rust-web-llvm (rust-lld itself, in current rustc-web builds),
+# qemu-system-arm (MPS2 boards). See mcu/README.md and
 # /work/shared/design/mcu-notes.md.
 #
 # Environment: MCU_TARGET_BASE (default target/mcu): cargo target dirs are $MCU_TARGET_BASE-m4
@@ -24,18 +25,29 @@ step() { printf '\n--> %s\n' "$*"; }
 
 # ---- Toolchain (apt). -------------------------------------------------------------------
 packages=(rustc-web cargo-web rust-web-src libstd-rust-web-dev lld-22 qemu-system-arm)
+# The thumb targets link with `rust-lld`. Debian's rustc-web 1.96.0+dfsg1-1~deb12u2 no longer
+# ships it: it moved to rust-web-llvm (a Recommends, which --no-install-recommends skips).
+# Installed below where the archive has it; older rustc-web builds had rust-lld themselves.
+need_lld=false
+command -v rust-lld >/dev/null 2>&1 || need_lld=true
 # GNU size (binutils) reads the section sizes; it comes with any C toolchain, but make sure.
 command -v size >/dev/null 2>&1 || packages+=(binutils)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
-if [ "${#missing[@]}" -gt 0 ]; then
-  step "installing ${missing[*]} (apt)"
+if [ "${#missing[@]}" -gt 0 ] || $need_lld; then
+  step "installing ${missing[*]} (apt)$($need_lld && echo ", and rust-lld if packaged")"
   sudo=()
   [ "$(id -u)" -eq 0 ] || sudo=(sudo -n)
   "${sudo[@]}" apt-get update -q </dev/null
-  "${sudo[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}" </dev/null
+  if [ "${#missing[@]}" -gt 0 ]; then
+    "${sudo[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}" </dev/null
+  fi
+  if $need_lld && ! command -v rust-lld >/dev/null 2>&1 \
+    && apt-cache show rust-web-llvm >/dev/null 2>&1; then
+    "${sudo[@]}" apt-get install -y -q --no-install-recommends rust-web-llvm </dev/null
+  fi
 fi
 rustc_bin=$(dpkg -L rustc-web | grep -m1 '^/usr/bin/rustc$' || dpkg -L rustc-web | grep -m1 'bin/rustc$')
 cargo_bin=$(dpkg -L cargo-web | grep -m1 '^/usr/bin/cargo$' || dpkg -L cargo-web | grep -m1 'bin/cargo$')

@@ -22,7 +22,7 @@ pub struct ArmBase<T: RealField + Copy> {
 }
 
 /// Cosines and sines of the three absolute link angles, `(C_j, S_j)` (`regressors.md` intro).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct LinkTrig<T> {
     /// `(C₁, C₂, C₃)`.
     pub c: [T; 3],
@@ -51,7 +51,7 @@ fn trig_of_angles<T: RealField + Copy>(phi: &Vector3<T>) -> LinkTrig<T> {
 /// The link trigonometry of both arms at one joint configuration, computed once per control
 /// step ([`DualArm::trig`]) and shared by the Jacobians, the kinematic regressor and every
 /// dynamic regressor (each would otherwise take its own six `sin_cos`).
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DualTrig<T>(pub(crate) [LinkTrig<T>; 2]);
 
 /// First three entries of a 6-vector (arm 1 block).

@@ -18,6 +18,8 @@ pub(crate) struct Sensed<T: RealField + Copy> {
     pub poses: [Vector3<T>; 3],
     /// The measurement with aided rates and fused wrenches, `None`: use it as given.
     pub measurement: Option<Measurement<T>>,
+    /// The wrench fusion's next state (before [`WrenchFusion::applied`]), if it runs.
+    pub fusion: Option<WrenchFusion<T>>,
 }
 
 /// The preprocessing of `m_raw` (module doc) from the controller state `state`.
@@ -47,14 +49,15 @@ pub(crate) fn sensed<T: RealField + Copy>(
         }
         (None, None) => (state.vision, zv, None),
     };
-    if let Some(w) = fused(
+    let fusion = fused(
         cfg,
         &state.est,
         &state.grasp_bias,
         &state.wrench_fusion,
         m_raw,
         dt,
-    ) {
+    );
+    if let Some(w) = &fusion {
         let mut m = measurement.unwrap_or(*m_raw);
         m.f_e = w.wrench;
         measurement = Some(m);
@@ -63,6 +66,7 @@ pub(crate) fn sensed<T: RealField + Copy>(
         vision,
         poses,
         measurement,
+        fusion,
     }
 }
 
@@ -98,31 +102,15 @@ fn fused<T: RealField + Copy>(
     })
 }
 
-/// Commits the wrench fusion `wf` (if it runs): its update with the pre-step estimates `est`,
-/// told the torque `tau` applied next. Called once the step has succeeded.
-#[inline(never)]
-pub(crate) fn commit_wrench<T: RealField + Copy>(
-    cfg: &Config<T>,
-    est: &Estimates<T>,
-    gb: &super::GraspBiasEstimator<T>,
-    wf: &mut WrenchFusion<T>,
-    m_raw: &Measurement<T>,
-    tau: &nalgebra::Vector6<T>,
-    dt: T,
-) {
-    if let Some(w) = fused(cfg, est, gb, wf, m_raw, dt) {
-        *wf = w.applied(tau, &m_raw.qd);
-    }
-}
-
-/// Commits the joint-torque grasp-bias fit `gb` (if it runs): this period's rows, fused with
-/// the RLS `rls` after the step, told the torque `tau` applied next. Called once the step has
-/// succeeded.
+/// Commits the joint-torque grasp-bias fit `gb` (if it runs): this period's rows (with the
+/// step's link trigonometry `trig` when given), fused with the RLS `rls` after the step, told
+/// the torque `tau` applied next. Called once the step has succeeded.
 #[inline(never)]
 pub(crate) fn commit_grasp_bias<T: RealField + Copy>(
     cfg: &Config<T>,
     rls: &super::RlsEstimator<T>,
     gb: &mut super::GraspBiasEstimator<T>,
+    trig: Option<&crate::kinematics::DualTrig<T>>,
     m_raw: &Measurement<T>,
     tau: &nalgebra::Vector6<T>,
     dt: T,
@@ -135,7 +123,10 @@ pub(crate) fn commit_grasp_bias<T: RealField + Copy>(
         } else {
             m_raw
         };
-        gb.update(c, &cfg.arm, m, cfg.gravity, dt);
+        match trig {
+            Some(t) => gb.update_with_trig(c, &cfg.arm, t, m, cfg.gravity, dt),
+            None => gb.update(c, &cfg.arm, m, cfg.gravity, dt),
+        }
         gb.fuse_with(rls);
         gb.apply(tau, &m_raw.qd);
     }

@@ -136,6 +136,8 @@ impl<T: RealField + Copy> Controller<T> {
                     .unwrap_or_else(crate::estimators::GraspBiasConfig::standard),
                 self.config.rls.bias_frame,
             ),
+            pending_fusion: None,
+            step_trig: None,
             dl_ft: T::zero(),
             dl_fi: z3,
             in_contact: false,
@@ -181,24 +183,28 @@ impl<T: RealField + Copy> Controller<T> {
         let saved = (state.rls, state.est);
         let out = self.run_step(state, m_raw, r, lambda_id, dt);
         match &out {
-            Err(_) => (state.rls, state.est) = saved,
+            Err(_) => {
+                (state.rls, state.est) = saved;
+                // The step's scratch is empty between steps.
+                state.pending_fusion = None;
+                state.step_trig = None;
+            }
             // The wrench fusion's next state (if it runs), from the pre-step estimates and told
             // the torque applied next; recomputed here rather than carried through the step
             // (the step's stack budget is 16 KiB), and only once the step has succeeded.
             Ok(cmd) => {
-                crate::estimators::sensing::commit_wrench(
-                    &self.config,
-                    &saved.1,
-                    &state.grasp_bias,
-                    &mut state.wrench_fusion,
-                    m_raw,
-                    &cmd.tau,
-                    dt,
-                );
+                // The wrench fusion's next state was computed by the preprocessing from the
+                // pre-step estimates (`estimators::sensing`); it is told the torque applied
+                // next and committed only now that the step has succeeded.
+                if let Some(w) = state.pending_fusion.take() {
+                    state.wrench_fusion = w.applied(&cmd.tau, &m_raw.qd);
+                }
+                let trig = state.step_trig.take();
                 crate::estimators::sensing::commit_grasp_bias(
                     &self.config,
                     &state.rls,
                     &mut state.grasp_bias,
+                    trig.as_ref(),
                     m_raw,
                     &cmd.tau,
                     dt,

@@ -159,6 +159,11 @@ pub struct State<T: RealField + Copy> {
     pub(crate) wrench_delay: crate::estimators::latency::WrenchDelay<T>,
     pub(crate) wrench_fusion: crate::estimators::WrenchFusion<T>,
     pub(crate) grasp_bias: crate::estimators::GraspBiasEstimator<T>,
+    /// Scratch of the step in progress, read by the commits after it succeeded: the wrench
+    /// fusion's next state as the preprocessing computed it, and the law's link
+    /// trigonometry (each would otherwise be computed again).
+    pub(crate) pending_fusion: Option<crate::estimators::WrenchFusion<T>>,
+    pub(crate) step_trig: Option<crate::kinematics::DualTrig<T>>,
     pub(crate) dl_ft: T,
     pub(crate) dl_fi: Vector3<T>,
     pub(crate) in_contact: bool,

@@ -295,8 +295,21 @@ impl<T: RealField + Copy> GraspBiasEstimator<T> {
         gravity: T,
         dt: T,
     ) {
+        self.update_with_trig(cfg, arm, &arm.trig(&m.q), m, gravity, dt);
+    }
+
+    /// [`Self::update`] with the link trigonometry of `m.q` already computed (the law's).
+    #[inline(never)]
+    pub(crate) fn update_with_trig(
+        &mut self,
+        cfg: &GraspBiasConfig<T>,
+        arm: &DualArm<T>,
+        trig: &crate::kinematics::DualTrig<T>,
+        m: &crate::types::Measurement<T>,
+        gravity: T,
+        dt: T,
+    ) {
         let next = self;
-        let trig = arm.trig(&m.q);
         if m.vision_fresh {
             let r = cfg.vision_position_noise_m * cfg.vision_position_noise_m;
             let per_arm = trig.0.iter().zip(arm.bases.iter()).zip(m.x_e.iter());
@@ -321,8 +334,8 @@ impl<T: RealField + Copy> GraspBiasEstimator<T> {
             return;
         }
         let qdd = (m.qd - qd_prev) / dt;
-        let y = arm_dynamics_regressors(&trig, &m.qd, &m.qd, &qdd, gravity);
-        let j = arm.jacobian_with(&trig, &next.lengths());
+        let y = arm_dynamics_regressors(trig, &m.qd, &m.qd, &qdd, gravity);
+        let j = arm.jacobian_with(trig, &next.lengths());
         let phi = crate::estimators::vision::encoder_headings(arm, &m.q);
         let frame = next.frame;
         let mut next_stale = false;
