@@ -186,8 +186,10 @@ impl<T: RealField + Copy> Controller<T> {
             Err(_) => {
                 (state.rls, state.est) = saved;
                 // The step's scratch is empty between steps.
-                state.pending_fusion = None;
-                state.step_trig = None;
+                if self.config.wrench_fusion_tau_s.is_some() || self.config.grasp_bias.is_some() {
+                    state.pending_fusion = None;
+                    state.step_trig = None;
+                }
             }
             // The wrench fusion's next state (if it runs), from the pre-step estimates and told
             // the torque applied next; recomputed here rather than carried through the step
@@ -199,16 +201,18 @@ impl<T: RealField + Copy> Controller<T> {
                 if let Some(w) = state.pending_fusion.take() {
                     state.wrench_fusion = w.applied(&cmd.tau, &m_raw.qd);
                 }
-                let trig = state.step_trig.take();
-                crate::estimators::sensing::commit_grasp_bias(
-                    &self.config,
-                    &state.rls,
-                    &mut state.grasp_bias,
-                    trig.as_ref(),
-                    m_raw,
-                    &cmd.tau,
-                    dt,
-                );
+                if self.config.grasp_bias.is_some() {
+                    let trig = state.step_trig.take();
+                    crate::estimators::sensing::commit_grasp_bias(
+                        &self.config,
+                        &state.rls,
+                        &mut state.grasp_bias,
+                        trig.as_ref(),
+                        m_raw,
+                        &cmd.tau,
+                        dt,
+                    );
+                }
             }
         }
         out

@@ -53,7 +53,9 @@ impl<T: RealField + Copy> Controller<T> {
         // identification keeps the camera twists and the F/T readings of `m_raw`.
         let sensed = crate::estimators::sensing::sensed(&self.config, state, m_raw, dt);
         let (vision_next, [x_e1, x_e2, x_t]) = (sensed.vision, sensed.poses);
-        state.pending_fusion = sensed.fusion;
+        if sensed.fusion.is_some() {
+            state.pending_fusion = sensed.fusion;
+        }
         let m = sensed.measurement.as_ref().unwrap_or(m_raw);
         let cfg = &self.config;
         let g = &cfg.gains;
@@ -198,7 +200,9 @@ impl<T: RealField + Copy> Controller<T> {
         let qds = split(&m.qd);
         // Link trigonometry once per step, shared by every kinematic and dynamic map below.
         let trig = cfg.arm.trig(&m.q);
-        state.step_trig = Some(trig);
+        if cfg.grasp_bias.is_some() {
+            state.step_trig = Some(trig);
+        }
         let jhat = cfg.arm.jacobian_with(&trig, &state.est.theta_k);
         let jpinv = [
             damped_pinv3(&jhat[0], &g.damping).map_err(|_| StepError::PseudoinverseFailed(0))?,
