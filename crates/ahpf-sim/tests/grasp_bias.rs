@@ -85,9 +85,9 @@ fn readme(bias: [[f64; 3]; 2], seed: u64) -> SensorConfig {
 }
 
 /// Issue 12's bias on the grasp line, with the README's noise: the true squeeze within
-/// issue 3's 0.5 N bar in every scenario (measured 0.23–0.24 N, the noise-only level), the
-/// other internal components within 0.5 (0.25–0.42); without the estimator both are ~3.2 and
-/// ~2.4. The fused squeeze-direction bias is within 0.1 N of the plant's (0.014–0.036 N),
+/// issue 3's 0.5 N bar in every scenario (measured 0.089–0.133 N with the default law's wrench
+/// fusion; 0.23–0.24 N with this estimator alone), the other internal components within 0.5
+/// (0.20–0.40); without the estimator both are ~3.1–3.2 and ~2.4. The fused squeeze-direction bias is within 0.1 N of the plant's (0.014–0.036 N),
 /// and the vision length fit within 0.05 mm (0.4–6 µm).
 #[test]
 fn opposed_biases_on_the_grasp_line_are_removed_from_the_squeeze_in_every_scenario() {
@@ -100,7 +100,7 @@ fn opposed_biases_on_the_grasp_line_are_removed_from_the_squeeze_in_every_scenar
         eprintln!("{id:?} estimator {on}: {o:?}");
         assert!(!o.faulted, "{id:?} {on}: fault");
         if *on {
-            assert!(o.squeeze_rms <= 0.35, "{id:?}: squeeze {}", o.squeeze_rms);
+            assert!(o.squeeze_rms <= 0.2, "{id:?}: squeeze {}", o.squeeze_rms);
             assert!(o.other_rms <= 0.5, "{id:?}: other internal {}", o.other_rms);
             assert!(
                 o.squeeze_bias_err.abs() <= 0.1,

@@ -103,14 +103,14 @@ fn fused<T: RealField + Copy>(
 }
 
 /// Commits the joint-torque grasp-bias fit `gb` (if it runs): this period's rows (with the
-/// step's link trigonometry `trig` when given), fused with the RLS `rls` after the step, told
+/// step's link trigonometry `trig`), fused with the RLS `rls` after the step, told
 /// the torque `tau` applied next. Called once the step has succeeded.
 #[inline(never)]
 pub(crate) fn commit_grasp_bias<T: RealField + Copy>(
     cfg: &Config<T>,
     rls: &super::RlsEstimator<T>,
     gb: &mut super::GraspBiasEstimator<T>,
-    trig: Option<&crate::kinematics::DualTrig<T>>,
+    trig: &crate::kinematics::DualTrig<T>,
     m_raw: &Measurement<T>,
     tau: &nalgebra::Vector6<T>,
     dt: T,
@@ -123,10 +123,7 @@ pub(crate) fn commit_grasp_bias<T: RealField + Copy>(
         } else {
             m_raw
         };
-        match trig {
-            Some(t) => gb.update_with_trig(c, &cfg.arm, t, m, cfg.gravity, dt),
-            None => gb.update(c, &cfg.arm, m, cfg.gravity, dt),
-        }
+        gb.update_with_trig(c, &cfg.arm, trig, m, cfg.gravity, dt);
         gb.fuse_with(rls);
         gb.apply(tau, &m_raw.qd);
     }

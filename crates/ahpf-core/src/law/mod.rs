@@ -186,14 +186,9 @@ impl<T: RealField + Copy> Controller<T> {
             Err(_) => {
                 (state.rls, state.est) = saved;
                 // The step's scratch is empty between steps.
-                if self.config.wrench_fusion_tau_s.is_some() || self.config.grasp_bias.is_some() {
-                    state.pending_fusion = None;
-                    state.step_trig = None;
-                }
+                state.pending_fusion = None;
+                state.step_trig = None;
             }
-            // The wrench fusion's next state (if it runs), from the pre-step estimates and told
-            // the torque applied next; recomputed here rather than carried through the step
-            // (the step's stack budget is 16 KiB), and only once the step has succeeded.
             Ok(cmd) => {
                 // The wrench fusion's next state was computed by the preprocessing from the
                 // pre-step estimates (`estimators::sensing`); it is told the torque applied
@@ -201,13 +196,13 @@ impl<T: RealField + Copy> Controller<T> {
                 if let Some(w) = state.pending_fusion.take() {
                     state.wrench_fusion = w.applied(&cmd.tau, &m_raw.qd);
                 }
-                if self.config.grasp_bias.is_some() {
-                    let trig = state.step_trig.take();
+                // Set by the step exactly when the joint-torque fit runs.
+                if let Some(trig) = state.step_trig.take() {
                     crate::estimators::sensing::commit_grasp_bias(
                         &self.config,
                         &state.rls,
                         &mut state.grasp_bias,
-                        trig.as_ref(),
+                        &trig,
                         m_raw,
                         &cmd.tau,
                         dt,

@@ -131,11 +131,9 @@ impl<T: RealField + Copy> Controller<T> {
         // `estimators::grasp_bias`), removed from the internal-wrench measurement only: the
         // internal components see only their internal part, which the joint torques resolve.
         let f_e6 = if cfg.grasp_bias.is_some() {
-            let h = crate::estimators::vision::encoder_headings(&cfg.arm, &m.q);
+            let h = state.grasp_bias.wrist_headings(&cfg.arm, &m.q);
             let two = T::one() + T::one();
-            f_e6 - state
-                .grasp_bias
-                .internal_correction(&[h[0], h[1]], &p1, &p2, two)
+            f_e6 - state.grasp_bias.internal_correction(&h, &p1, &p2, two)
         } else {
             f_e6
         };

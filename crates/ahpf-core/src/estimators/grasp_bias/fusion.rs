@@ -8,6 +8,7 @@ use super::GraspBiasEstimator;
 use super::fit::ArmFit;
 use crate::estimators::rls::BiasFrame;
 use crate::grasp::rot2;
+use crate::law::internal::InternalBasis;
 use crate::regressors::ARM_DYN_PARAMS;
 
 /// The joint torques' likelihood of one arm's bias in physical units: its information
@@ -93,24 +94,15 @@ impl<T: RealField + Copy> GraspBiasEstimator<T> {
         p2: &Vector2<T>,
         k: T,
     ) -> Vector6<T> {
-        let (b, cov) = self.fused_world(phi);
-        let d = p1 - p2;
-        let dn = d.norm();
-        if !(dn > T::default_epsilon()) {
+        // The law's internal basis at L = 1 m: orthonormal, so each direction's component and
+        // variance are `eᵀb̂` and `eᵀΣe`.
+        let Some(basis) = InternalBasis::new(p1, p2, T::one()) else {
             return Vector6::zeros();
-        }
+        };
+        let (b, cov) = self.fused_world(phi);
         let z = T::zero();
-        let u = d / dn;
-        let w = Vector2::new(-u.y, u.x);
-        let h = T::from_subset(&0.5);
-        let dirs = [
-            Vector6::new(-u.x, -u.y, z, u.x, u.y, z),
-            Vector6::new(z, z, T::one(), z, z, -T::one()),
-            Vector6::new(w.x, w.y, -dn * h, -w.x, -w.y, -dn * h),
-        ];
         let mut out = Vector6::zeros();
-        for e in dirs {
-            let e = e / e.norm();
+        for e in basis.apply.column_iter() {
             let c = e.dot(&b);
             let sd = e.dot(&(cov * e)).max(z).sqrt();
             let mag = (c.abs() - k * sd).max(z);

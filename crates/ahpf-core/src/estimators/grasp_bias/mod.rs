@@ -218,6 +218,18 @@ impl<T: RealField + Copy> GraspBiasEstimator<T> {
         self.in_world([head3(&self.fused), tail3(&self.fused)], phi)
     }
 
+    /// The wrist headings `β_i + Σq_i` (rad) the wrist-frame biases turn with, from the joint
+    /// angles `q`; zeros with [`BiasFrame::World`], which does not read them.
+    pub fn wrist_headings(&self, arm: &DualArm<T>, q: &Vector6<T>) -> [T; 2] {
+        match self.frame {
+            BiasFrame::World => [T::zero(); 2],
+            BiasFrame::Wrist => {
+                let [b1, b2] = &arm.bases;
+                [b1.beta + q.x + q.y + q.z, b2.beta + q.w + q.a + q.b]
+            }
+        }
+    }
+
     /// The joint torques' own estimate of each wrist's bias, before the fusion, world axes.
     pub fn joint_torque_bias(&self, phi: &[T; 2]) -> [Vector3<T>; 2] {
         let [a1, a2] = &self.arms;
@@ -336,7 +348,7 @@ impl<T: RealField + Copy> GraspBiasEstimator<T> {
         let qdd = (m.qd - qd_prev) / dt;
         let y = arm_dynamics_regressors(trig, &m.qd, &m.qd, &qdd, gravity);
         let j = arm.jacobian_with(trig, &next.lengths());
-        let phi = crate::estimators::vision::encoder_headings(arm, &m.q);
+        let phi = next.wrist_headings(arm, &m.q);
         let frame = next.frame;
         let mut next_stale = false;
         let taus = [head3(&tau), tail3(&tau)];
