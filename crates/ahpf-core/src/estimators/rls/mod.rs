@@ -179,6 +179,10 @@ type Rows<T> = SMatrix<T, 3, RLS_PARAMS>;
 pub struct RlsEstimator<T: RealField + Copy> {
     theta: RlsTheta<T>,
     cov: Cov<T>,
+    /// An upper bound on `max |P_ij|` (up to rounding), so that a row whose update cannot
+    /// overflow is applied to `P` in place (see [`Self::rls_row`]). Derived state: not
+    /// compared by `==`.
+    cov_abs_bound: T,
     /// The prior mean `θ₀` and variances (`P₀`'s diagonal, the covariance bound).
     prior_mean: RlsTheta<T>,
     prior_var: RlsTheta<T>,
@@ -245,6 +249,7 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         Self {
             theta,
             cov: Cov::from_diagonal(&prior_var),
+            cov_abs_bound: max_abs(prior_var.as_slice()),
             prior_mean: theta,
             prior_var,
             prev: None,
@@ -419,20 +424,53 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         }
         let err = y - h.dot(&self.theta);
         let theta = self.theta + ph * (err / denom);
+        if !all_finite(theta.as_slice()) {
+            return;
+        }
         let k = eps / denom;
         let [phs] = &ph.data.0;
-        // Formed out of place (no copy of P before the update), committed below if finite.
+        // `|P_ij − (P h)_i (P h)_j k| ≤ max|P| + max|P h|² |k|`: when that stays below
+        // `IN_PLACE_LIMIT` the update cannot overflow and is applied in place (no copy of `P`,
+        // no finiteness test of its 100 entries); otherwise it is formed out of place and
+        // committed only if finite. The two paths compute the same entries, bit for bit.
+        // (A finite `θ` after the update implies a finite `P h`.)
+        let a = max_abs(phs);
+        let grow = a * a * k.abs();
+        let limit = T::from_subset(&IN_PLACE_LIMIT);
+        if grow.is_finite() && self.cov_abs_bound + grow <= limit {
+            for (col, pj) in self.cov.data.0.iter_mut().zip(phs) {
+                for (c, pi) in col.iter_mut().zip(phs) {
+                    *c -= *pi * *pj * k;
+                }
+            }
+            self.cov_abs_bound += grow;
+            self.theta = theta;
+            return;
+        }
         let mut cov = Cov::<T>::zeros();
         for ((out, col), pj) in cov.data.0.iter_mut().zip(&self.cov.data.0).zip(phs) {
             for ((o, c), pi) in out.iter_mut().zip(col).zip(phs) {
                 *o = *c - *pi * *pj * k;
             }
         }
-        if all_finite(theta.as_slice()) && all_finite(cov.as_slice()) {
+        if all_finite(cov.as_slice()) {
             self.theta = theta;
             self.cov = cov;
+            self.cov_abs_bound = max_abs(self.cov.as_slice());
         }
     }
+}
+
+/// Below this bound on `max |P_ij|` after a row (assumed-noise units; a physical `P` is
+/// of order its prior, 1e-6 to 1e2) a row update cannot overflow in `f32` (3.4e38) nor `f64`
+/// and runs in place ([`RlsEstimator::rls_row`]).
+const IN_PLACE_LIMIT: f64 = 1.0e30;
+
+/// `max |v_i|` (0 for an empty slice; a NaN entry is ignored by `max`, so callers test
+/// finiteness separately).
+#[inline]
+fn max_abs<T: RealField + Copy>(v: &[T]) -> T {
+    v.iter().fold(T::zero(), |m, x| m.max(x.abs()))
 }
 
 /// Whether every element is finite: over the plain slice (nalgebra's iterators cost several
@@ -440,4 +478,79 @@ impl<T: RealField + Copy> RlsEstimator<T> {
 #[inline]
 fn all_finite<T: RealField + Copy>(v: &[T]) -> bool {
     v.iter().fold(true, |ok, x| ok & x.is_finite())
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+
+    /// Wrenches and poses of a shaken object with some deterministic pseudo-noise, through the
+    /// free-space rows then the contact rows (both row sets and the forgetting run).
+    fn samples(n: usize) -> impl Iterator<Item = RlsSample<f64>> {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut noise = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        (0..n).map(move |k| {
+            let t = k as f64 * 1e-3;
+            let (w1, w2, w3) = (2.1 * t, 3.3 * t, 1.7 * t);
+            let x_t = Vector3::new(0.5 + 0.05 * w1.sin(), 0.2 + 0.04 * w2.cos(), 0.3 * w3.sin());
+            let xd_t = Vector3::new(0.105 * w1.cos(), -0.132 * w2.sin(), 0.51 * w3.cos());
+            let p_e = [
+                Vector2::new(x_t.x - 0.1, x_t.y + 0.25),
+                Vector2::new(x_t.x + 0.1, x_t.y + 0.25),
+            ];
+            let mut f = |a: f64| Vector3::new(2.0 * a + noise(), 5.0 - a + noise(), 0.1 * noise());
+            RlsSample {
+                x_t,
+                xd_t,
+                p_e,
+                f_e: [f(w1.sin()), f(-w2.sin())],
+                normal: (k >= n / 2).then(|| Vector2::new(0.6, 0.8)),
+            }
+        })
+    }
+
+    /// Regression test for the in-place row update: it must give the out-of-place update's
+    /// `θ` and `P` bit for bit, and keep `max |P_ij|` under its bound.
+    #[test]
+    fn in_place_row_update_is_bit_identical_to_the_out_of_place_one() {
+        for cfg in [
+            RlsConfig::standard(),
+            RlsConfig::untared(),
+            RlsConfig::tared_by_maneuver(),
+        ] {
+            let guess = InertialEstimate {
+                mass_kg: 1.0,
+                tip_to_com_obj: Vector2::new(0.0, 0.1),
+                inertia_kgm2: 0.02,
+            };
+            let mut fast = RlsEstimator::new(&cfg, &guess);
+            let mut slow = fast;
+            let mut in_place_rows = 0u32;
+            for s in samples(4000) {
+                let before = fast.cov;
+                fast.update(&cfg, &s, 9.81, 1e-3);
+                if fast.cov != before && fast.cov_abs_bound != max_abs(fast.cov.as_slice()) {
+                    in_place_rows += 1;
+                }
+                // The out-of-place path every time: no room left under the limit.
+                slow.cov_abs_bound = f64::INFINITY;
+                slow.update(&cfg, &s, 9.81, 1e-3);
+                assert_eq!(fast.theta, slow.theta);
+                assert_eq!(fast.cov, slow.cov);
+                let m = max_abs(fast.cov.as_slice());
+                assert!(m <= fast.cov_abs_bound * (1.0 + 1e-9), "{m} > bound");
+            }
+            assert!(
+                in_place_rows > 1000,
+                "the in-place path ran {in_place_rows} times"
+            );
+            assert_ne!(fast.theta, RlsEstimator::new(&cfg, &guess).theta);
+        }
+    }
 }

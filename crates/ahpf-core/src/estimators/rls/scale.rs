@@ -122,6 +122,7 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             if theta.iter().all(|v| v.is_finite()) && cov.iter().all(|v| v.is_finite()) {
                 self.theta = theta;
                 self.cov = cov;
+                self.cov_abs_bound = super::max_abs(self.cov.as_slice());
             }
         }
     }
