@@ -1,18 +1,20 @@
-//! `sin_cos` for the control cycle: the scalar type's own for `f64`, a single-precision-only
-//! routine for `f32`.
+//! `sin_cos` for the control cycle: a Cody–Waite-reduced minimax routine for `f32` and for
+//! `f64`, the scalar type's own for any other `RealField`.
 //!
 //! Why: `libm`'s `sincosf` (what `f32::sin_cos` is in a `no_std` build) evaluates its
 //! polynomials in `f64`, which a single-precision FPU such as the Cortex-M4F's runs in
-//! software, about 2 150 instructions a call (`mcu/README.md`). The `f32` routine here never
-//! leaves `f32`: Cody–Waite reduction by π/4 in three parts (Cephes' `DP1..DP3`, the products
-//! with the octant index exact for `|x| ≤` [`F32_FAST_MAX_RAD`]) and Cephes' `sinf`/`cosf`
-//! minimax polynomials on `[−π/4, π/4]`. Its error against the `f64` sine and cosine is below
-//! [`F32_MAX_ABS_ERROR`] for every `|x| ≤ F32_FAST_MAX_RAD` (tested on a dense sweep and random
-//! arguments); the result of a small argument is exact to rounding (`sin x = x` for `|x| <
-//! 2⁻¹²`). Outside that range, and for non-finite input, it falls back to `f32::sin_cos`.
-//! Link angles and headings of this robot stay within a few π.
-//!
-//! For `f64` (and any other `RealField`) this is `T::sin_cos`, bit for bit.
+//! software, about 2 150 instructions a call (`mcu/README.md`); and a general `sincos` (glibc's
+//! on the host, `libm`'s on an MCU) spends most of its ~110 instructions (x86_64) on range
+//! reduction for arguments this robot never produces. Both routines here reduce by π/4 in
+//! three parts (Cody & Waite 1980; Cephes' `DP1..DP3`, the products with the octant index
+//! exact for `|x| ≤` [`F32_FAST_MAX_RAD`] resp. [`F64_FAST_MAX_RAD`]) and evaluate Cephes'
+//! minimax polynomials on `[−π/4, π/4]` (Moshier, *Methods and Programs for Mathematical
+//! Functions*, 1989: `sinf`/`cosf` for `f32`, `sin`/`cos` for `f64`), never leaving their own
+//! precision. Errors against the exact sine and cosine are below [`F32_MAX_ABS_ERROR`] and
+//! [`F64_MAX_ABS_ERROR`] over the fast range (tested on dense sweeps and random arguments);
+//! the result of a small argument is exact to rounding (`sin x = x`). Outside that range, and
+//! for non-finite input, they fall back to the scalar type's `sin_cos`. Link angles and
+//! headings of this robot stay within a few π.
 
 use core::any::Any;
 
@@ -26,17 +28,82 @@ pub const F32_FAST_MAX_RAD: f32 = 512.0;
 /// sweep's worst is 7.6e-8, 0.64 ulp).
 pub const F32_MAX_ABS_ERROR: f64 = 1.2e-7;
 
-/// `(sin x, cos x)`: [`sin_cos_f32`] when `T` is `f32`, else `T::sin_cos`.
+/// Largest `|x|` (rad) the `f64` routine reduces itself; beyond it `f64::sin_cos` is used.
+pub const F64_FAST_MAX_RAD: f64 = 512.0;
+
+/// Bound on the absolute error of the `f64` routine against the exact sine and cosine, for
+/// `|x| ≤` [`F64_FAST_MAX_RAD`]: about 0.7 ulp at 1 (1.56e-16 measured against 120-bit
+/// arithmetic on 10⁵ random arguments in ±12 rad; the tests check it against the host's
+/// `sin_cos`, itself within 0.5 ulp, at this bound plus 0.5 ulp).
+pub const F64_MAX_ABS_ERROR: f64 = 1.7e-16;
+
+/// `(sin x, cos x)`: [`sin_cos_f32`] when `T` is `f32`, [`sin_cos_f64`] when `T` is `f64`,
+/// else `T::sin_cos`.
 #[inline]
 pub fn sin_cos<T: RealField + Copy>(x: T) -> (T, T) {
-    // `T: 'static` (nalgebra's `Scalar`), so this is a type test the compiler folds away.
+    // `T: 'static` (nalgebra's `Scalar`), so these are type tests the compiler folds away.
     if let Some(xf) = (&x as &dyn Any).downcast_ref::<f32>() {
         let sc = sin_cos_f32(*xf);
         if let Some(out) = (&sc as &dyn Any).downcast_ref::<(T, T)>() {
             return *out;
         }
     }
+    if let Some(xd) = (&x as &dyn Any).downcast_ref::<f64>() {
+        let sc = sin_cos_f64(*xd);
+        if let Some(out) = (&sc as &dyn Any).downcast_ref::<(T, T)>() {
+            return *out;
+        }
+    }
     x.sin_cos()
+}
+
+/// `(sin x, cos x)` in double precision, for the control cycle's angles (see the module
+/// documentation): Cephes' `sin`/`cos` polynomials after a three-part reduction by π/4.
+// The constants are Cephes' published decimals (`sin.c`); each rounds to the f64 it names.
+#[allow(clippy::excessive_precision, clippy::unreadable_literal)]
+#[inline]
+pub fn sin_cos_f64(x: f64) -> (f64, f64) {
+    let ax = x.abs();
+    if !(ax <= F64_FAST_MAX_RAD) {
+        return nalgebra::ComplexField::sin_cos(x);
+    }
+    // π/4 = DP1 + DP2 + DP3; DP1 and DP2 have 23 and 21 significant bits, so j·DP1 and j·DP2
+    // are exact for j < 2³⁰.
+    const DP1: f64 = 7.853_981_256_484_985_351_56e-1;
+    const DP2: f64 = 3.774_894_707_930_798_176_68e-8;
+    const DP3: f64 = 2.695_151_429_079_059_526_45e-15;
+    const FOUR_OVER_PI: f64 = 1.273_239_544_735_162_686_15;
+    const S: [f64; 6] = [
+        1.589_623_015_765_465_680_60e-10,
+        -2.505_074_776_285_780_728_66e-8,
+        2.755_731_362_138_572_452_13e-6,
+        -1.984_126_982_958_953_859_96e-4,
+        8.333_333_333_322_118_588_78e-3,
+        -1.666_666_666_666_663_072_95e-1,
+    ];
+    const C: [f64; 6] = [
+        -1.135_853_652_138_768_173_00e-11,
+        2.087_570_084_197_473_167_78e-9,
+        -2.755_731_417_929_673_881_12e-7,
+        2.480_158_728_885_170_453_48e-5,
+        -1.388_888_888_887_305_641_16e-3,
+        4.166_666_666_666_659_292_18e-2,
+    ];
+    // Octant index rounded up to even: r = |x| − jπ/4 ∈ [−π/4, π/4].
+    let j = ((ax * FOUR_OVER_PI) as u32 + 1) & !1;
+    let y = f64::from(j);
+    let r = ((ax - y * DP1) - y * DP2) - y * DP3;
+    let z = r * r;
+    let horner = |c: &[f64; 6]| c.iter().fold(0.0, |acc, k| acc * z + k);
+    let sp = r + r * z * horner(&S);
+    let cp = 1.0 - 0.5 * z + z * z * horner(&C);
+    let (s, c) = match (j >> 1) & 3 {
+        0 => (sp, cp),
+        1 => (cp, -sp),
+        2 => (-sp, -cp),
+        _ => (-cp, sp),
+    };
+    (if x < 0.0 { -s } else { s }, c)
 }
 
 /// `(sin x, cos x)` in single precision only (see the module documentation).
@@ -136,9 +203,41 @@ mod tests {
     }
 
     #[test]
+    fn f64_routine_within_bound_on_a_dense_sweep() {
+        // Against the host's sin_cos (within 0.5 ulp of exact): the routine's bound plus that.
+        let tol = F64_MAX_ABS_ERROR + 0.5 * f64::EPSILON;
+        let n = 2_000_000;
+        let mut worst = 0.0f64;
+        for i in 0..=n {
+            let x = -F64_FAST_MAX_RAD + 2.0 * F64_FAST_MAX_RAD * (i as f64 / n as f64);
+            let (s, c) = sin_cos_f64(x);
+            let (se, ce) = x.sin_cos();
+            worst = worst.max((s - se).abs()).max((c - ce).abs());
+        }
+        assert!(worst <= tol, "worst {worst:e}");
+        assert!(worst > 0.0, "identical to the host's everywhere?");
+    }
+
+    #[test]
+    fn f64_small_arguments_and_edges() {
+        assert_eq!(sin_cos_f64(0.0), (0.0, 1.0));
+        for t in [1e-9f64, 1e-300, 1e-12] {
+            assert_eq!(sin_cos_f64(t).0, t);
+            assert_eq!(sin_cos_f64(-t).0, -t);
+            assert_eq!(sin_cos_f64(t).1, t.cos());
+        }
+        assert!(sin_cos_f64(f64::NAN).0.is_nan());
+        assert!(sin_cos_f64(f64::INFINITY).1.is_nan());
+        assert_eq!(sin_cos_f64(1.0e4), 1.0e4f64.sin_cos());
+        // Octant edges: exact zeros and signs where the host has them.
+        let (s, c) = sin_cos_f64(core::f64::consts::FRAC_PI_2);
+        assert!((s - 1.0).abs() <= f64::EPSILON && c.abs() < 1e-16);
+    }
+
+    #[test]
     fn generic_dispatch() {
         let x = 0.731_f64;
-        assert_eq!(sin_cos(x), x.sin_cos());
+        assert_eq!(sin_cos(x), sin_cos_f64(x));
         let xf = 0.731_f32;
         assert_eq!(sin_cos(xf), sin_cos_f32(xf));
     }
@@ -148,6 +247,14 @@ mod tests {
         fn f32_routine_within_bound_random(x in -F32_FAST_MAX_RAD..=F32_FAST_MAX_RAD) {
             let (es, ec) = err(x);
             prop_assert!(es <= F32_MAX_ABS_ERROR && ec <= F32_MAX_ABS_ERROR, "{x}: {es:e} {ec:e}");
+        }
+
+        #[test]
+        fn f64_routine_within_bound_random(x in -F64_FAST_MAX_RAD..=F64_FAST_MAX_RAD) {
+            let (s, c) = sin_cos_f64(x);
+            let (se, ce) = x.sin_cos();
+            let tol = F64_MAX_ABS_ERROR + 0.5 * f64::EPSILON;
+            prop_assert!((s - se).abs() <= tol && (c - ce).abs() <= tol, "{x}");
         }
 
         #[test]
