@@ -395,6 +395,9 @@ impl<T: RealField + Copy> RlsEstimator<T> {
     /// `P` is kept exactly symmetric (it starts diagonal and every update is a symmetric
     /// rank-one term), so `P h` and the update are formed over the plain arrays, without
     /// the symmetrising average `(P + Pᵀ)/2` (which returns `P` itself, bit for bit).
+    // Not inlined: inlined twice into `update` it cost 147 more instructions per f64 cycle
+    // (31 in f32; callgrind, paper preset), from register pressure in the caller.
+    #[inline(never)]
     fn rls_row(&mut self, cfg: &RlsConfig<T>, h: &RlsTheta<T>, y: T) {
         let ph = self.cov * h;
         let r = h.dot(&ph);
