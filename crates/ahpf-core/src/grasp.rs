@@ -153,7 +153,25 @@ impl<T: RealField + Copy> GraspGeometry<T> {
         p_t: &Vector2<T>,
         x_o: &Vector2<T>,
     ) -> Option<Self> {
-        let squeeze = squeeze_direction(p1, p2)?;
+        Some(Self::with_squeeze(
+            squeeze_direction(p1, p2)?,
+            p1,
+            p2,
+            p_t,
+            x_o,
+        ))
+    }
+
+    /// [`Self::new`] with the squeeze direction already found (`squeeze_direction(p₁, p₂)`):
+    /// cannot fail, and returns the geometry by value rather than in an `Option` (the control
+    /// step moved the 0.8 KB `Option` payload out every cycle).
+    pub(crate) fn with_squeeze(
+        squeeze: Vector6<T>,
+        p1: &Vector2<T>,
+        p2: &Vector2<T>,
+        p_t: &Vector2<T>,
+        x_o: &Vector2<T>,
+    ) -> Self {
         let r1 = p1 - x_o;
         let r2 = p2 - x_o;
         let rt = p_t - x_o;
@@ -167,7 +185,7 @@ impl<T: RealField + Copy> GraspGeometry<T> {
         let d2 = r2 - rt;
         let g = grasp_matrix(&d1, &d2);
         let w = (gram_inverse(&d1, &d2) * g.transpose()).into_owned();
-        Some(Self {
+        Self {
             r: [r1, r2, rt],
             j_o,
             p,
@@ -176,7 +194,7 @@ impl<T: RealField + Copy> GraspGeometry<T> {
             g,
             w,
             squeeze,
-        })
+        }
     }
 
     /// Internal (squeeze) force `λ_I = 𝓕 F_e` (eq. 13), N.

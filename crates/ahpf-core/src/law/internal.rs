@@ -41,9 +41,18 @@ impl<T: RealField + Copy> InternalBasis<T> {
     pub fn new(p1: &Vector2<T>, p2: &Vector2<T>, l_m: T) -> Option<Self> {
         let dv = p1 - p2;
         let d = dv.norm();
-        if !(d > <T as approx::AbsDiffEq>::default_epsilon() && l_m > T::zero()) {
-            return None;
-        }
+        Self::is_defined(d, l_m).then(|| Self::from_chord(&dv, d, l_m))
+    }
+
+    /// Whether [`Self::new`] is defined for grasp points `d` apart (m) and length scale `l_m`.
+    #[inline]
+    pub(crate) fn is_defined(d: T, l_m: T) -> bool {
+        d > <T as approx::AbsDiffEq>::default_epsilon() && l_m > T::zero()
+    }
+
+    /// [`Self::new`] from the chord `p₁ − p₂` and its length, where [`Self::is_defined`]: by
+    /// value (the control step moved the 0.4 KB `Option` payload out every cycle).
+    pub(crate) fn from_chord(dv: &Vector2<T>, d: T, l_m: T) -> Self {
         let u = dv / d;
         let w = perp(&u);
         let z = T::zero();
@@ -69,11 +78,11 @@ impl<T: RealField + Copy> InternalBasis<T> {
             Vector6::zeros(),
             Vector6::new(-u.x, -u.y, z, u.x, u.y, z) / shear_norm,
         ]);
-        Some(Self {
+        Self {
             apply,
             measure,
             apply_rate,
-        })
+        }
     }
 
     /// Internal-wrench components `λ_I = E_mᵀ F_e` (squeeze, moment, shear), N.

@@ -124,8 +124,12 @@ impl<T: RealField + Copy> Controller<T> {
             ObjectFrame::Eq19 => x_o19,
             ObjectFrame::Identified => com_rls,
         };
-        let geom = GraspGeometry::new(&p1, &p2, &pt, &x_o)
-            .ok_or(StepError::GraspInconsistent { distance_m: 0.0 })?;
+        // The failure tested first and the geometry built by value: through the `Option` of
+        // `GraspGeometry::new` the 0.8 KB payload was copied out every step.
+        let Some(squeeze) = crate::grasp::squeeze_direction(&p1, &p2) else {
+            return Err(StepError::GraspInconsistent { distance_m: 0.0 });
+        };
+        let geom = GraspGeometry::with_squeeze(squeeze, &p1, &p2, &pt, &x_o);
         let f_e6 = join(&m.f_e[0], &m.f_e[1]);
         // The F/T biases fused from the joint torques and the RLS (pre-step;
         // `estimators::grasp_bias`), removed from the internal-wrench measurement only: the
@@ -143,8 +147,12 @@ impl<T: RealField + Copy> Controller<T> {
             InternalControl::Squeeze => (T::one(), 1),
             InternalControl::Full { length_scale_m } => (length_scale_m, 3),
         };
-        let basis = InternalBasis::new(&p1, &p2, l_scale)
-            .ok_or(StepError::GraspInconsistent { distance_m: 0.0 })?;
+        let chord = p1 - p2;
+        let chord_m = chord.norm();
+        if !InternalBasis::is_defined(chord_m, l_scale) {
+            return Err(StepError::GraspInconsistent { distance_m: 0.0 });
+        }
+        let basis = InternalBasis::from_chord(&chord, chord_m, l_scale);
         let lambda_i = geom.internal_force(&f_e6);
         let lambda_vec = basis.components(&f_e6);
         let lambda_i_meas = if columns == 1 {
