@@ -30,6 +30,13 @@ pub mod surface;
 pub mod trig;
 pub mod types;
 
+/// Whether every element is finite: over the plain slice (nalgebra's iterators cost several
+/// times more) and without short-circuiting, so the test has no branches and vectorises.
+#[inline]
+pub(crate) fn all_finite<T: nalgebra::RealField + Copy>(v: &[T]) -> bool {
+    v.iter().fold(true, |ok, x| ok & x.is_finite())
+}
+
 pub use config::{Config, ConfigBuilder, Gains, Scheme};
 pub use error::{ConfigError, StepError};
 pub use law::{Controller, Diagnostics, State};

@@ -141,7 +141,7 @@ pub fn damped_pinv3<T: RealField + Copy>(
     j: &Matrix3<T>,
     d: &Damping<T>,
 ) -> Result<Matrix3<T>, PinvError> {
-    if !j.as_slice().iter().all(|v| v.is_finite()) {
+    if !crate::all_finite(j.as_slice()) {
         return Err(PinvError::NonFinite);
     }
     match damped_pinv3_no_svd(j, d) {
@@ -175,7 +175,7 @@ pub fn damped_pinv3_no_svd<T: RealField + Copy>(
     }
     let inverse = || {
         let inv = cof.transpose() / det;
-        inv.as_slice().iter().all(|v| v.is_finite()).then_some(inv)
+        crate::all_finite(inv.as_slice()).then_some(inv)
     };
     // Step 1: Newton on p(μ) = ((μ − c₂)μ + c₁)μ − c₀ from 0; first iterate c₀/c₁.
     let mut mu = c0 / c1;
@@ -244,7 +244,7 @@ pub fn damped_pinv3_no_svd<T: RealField + Copy>(
     let detb = det_from(&b, &cofb);
     let gain = sig / (s3 * s3 + lam * lam);
     let out = cofb.transpose() / detb + v * u.transpose() * (gain - T::one() / t);
-    out.as_slice().iter().all(|x| x.is_finite()).then_some(out)
+    crate::all_finite(out.as_slice()).then_some(out)
 }
 
 /// Eq. 27 evaluated through the SVD unconditionally (reference path, also used by tests).
@@ -252,7 +252,7 @@ pub fn damped_pinv3_svd<T: RealField + Copy>(
     j: &Matrix3<T>,
     d: &Damping<T>,
 ) -> Result<Matrix3<T>, PinvError> {
-    if !j.as_slice().iter().all(|v| v.is_finite()) {
+    if !crate::all_finite(j.as_slice()) {
         return Err(PinvError::NonFinite);
     }
     let svd = SVD::try_new(
@@ -276,7 +276,7 @@ pub fn damped_pinv3_svd<T: RealField + Copy>(
             out += v_t.row(i).transpose() * u.column(i).transpose() * w;
         }
     }
-    if out.as_slice().iter().all(|v| v.is_finite()) {
+    if crate::all_finite(out.as_slice()) {
         Ok(out)
     } else {
         Err(PinvError::NonFinite)

@@ -90,7 +90,7 @@ pub fn model_wrenches<T: RealField + Copy>(
     {
         let rest = ti - yi.mul(th);
         *o = ji.transpose().lu().solve(&rest)?;
-        if !o.iter().all(|v| v.is_finite()) {
+        if !crate::all_finite(o.as_slice()) {
             return None;
         }
     }

@@ -53,7 +53,8 @@ pub fn project<T: RealField + Copy, const N: usize>(
     let mut at = false;
     for ((x, lo), hi) in arr_mut(&mut p).iter_mut().zip(arr(&b.lo)).zip(arr(&b.hi)) {
         *x = x.max(*lo).min(*hi);
-        at |= lo < hi && (*x <= *lo || *x >= *hi);
+        // Bitwise, not short-circuit: no branches, so the loop vectorises.
+        at |= (lo < hi) & ((*x <= *lo) | (*x >= *hi));
     }
     (p, at)
 }

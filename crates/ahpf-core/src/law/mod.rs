@@ -53,7 +53,7 @@ pub(crate) fn finite<T: RealField + Copy, const N: usize>(v: &SVector<T, N>) -> 
     // Over the plain array: nalgebra's strided iterator costs several times more here.
     let [a] = &v.data.0;
     // No short-circuit: the test vectorises.
-    a.iter().fold(true, |ok, x| ok & x.is_finite())
+    crate::all_finite(a)
 }
 
 #[inline]

@@ -377,7 +377,7 @@ impl<T: RealField + Copy> GraspBiasEstimator<T> {
                 .copy_from(&ym);
             rows.fixed_view_mut::<3, 3>(0, ARM_DYN_PARAMS)
                 .copy_from(&bias_cols);
-            if !(rows.iter().all(|v| v.is_finite()) && lhs.iter().all(|v| v.is_finite())) {
+            if !(crate::all_finite(rows.as_slice()) & crate::all_finite(lhs.as_slice())) {
                 continue;
             }
             fit.sum_rows += rows;

@@ -149,6 +149,8 @@
 
 use nalgebra::{RealField, SMatrix, SVector, Vector2, Vector3, Vector4, Vector6};
 
+use crate::all_finite;
+
 mod config;
 mod report;
 mod rows;
@@ -407,15 +409,17 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         let mu = cfg.forgetting;
         let s2 = self.scale.var;
         let [pv] = &self.prior_var.data.0;
-        let within_prior = self
-            .cov
-            .data
-            .0
-            .iter()
-            .enumerate()
-            .zip(pv)
-            .all(|((i, col), p0)| col.get(i).is_some_and(|p| *p * s2 <= *p0))
-            && self.cov.trace() * s2 <= cfg.max_covariance_trace;
+        // Every variance within its prior, and the trace within its bound: one pass over the
+        // diagonal, bitwise (no early exit) so it has no branches. `trace` sums in the order
+        // nalgebra's `trace()` does.
+        let (within, trace) = self.cov.data.0.iter().enumerate().zip(pv).fold(
+            (true, T::zero()),
+            |(ok, tr), ((i, col), p0)| match col.get(i) {
+                Some(p) => (ok & (*p * s2 <= *p0), tr + *p),
+                None => (false, tr),
+            },
+        );
+        let within_prior = within & (trace * s2 <= cfg.max_covariance_trace);
         let eps = if within_prior && mu < T::one() {
             mu - (T::one() - mu) / r
         } else {
@@ -474,13 +478,6 @@ const IN_PLACE_LIMIT: f64 = 1.0e30;
 #[inline]
 fn max_abs<T: RealField + Copy>(v: &[T]) -> T {
     v.iter().fold(T::zero(), |m, x| m.max(x.abs()))
-}
-
-/// Whether every element is finite: over the plain slice (nalgebra's iterators cost several
-/// times more) and without short-circuiting, so the test vectorises.
-#[inline]
-fn all_finite<T: RealField + Copy>(v: &[T]) -> bool {
-    v.iter().fold(true, |ok, x| ok & x.is_finite())
 }
 
 #[cfg(test)]

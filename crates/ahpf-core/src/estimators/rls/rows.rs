@@ -40,7 +40,7 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         let k = dt / (cfg.filter_tau_s + dt);
         self.acc_filt += (acc - self.acc_filt) * k;
         let f = self.acc_filt;
-        if !f.iter().all(|v| v.is_finite()) {
+        if !crate::all_finite(f.as_slice()) {
             self.acc_filt = Vector3::zeros();
             self.acc_ms = Vector2::zeros();
             return (T::zero(), T::zero());
