@@ -22,12 +22,14 @@ pub(crate) struct Sensed<T: RealField + Copy> {
     pub fusion: Option<WrenchFusion<T>>,
 }
 
-/// The preprocessing of `m_raw` (module doc) from the controller state `state`.
+/// The preprocessing of `m_raw` (module doc) from the controller state `state`; `trig` is the
+/// link trigonometry of `m_raw.q` (computed once per step by the law).
 #[inline(never)]
 pub(crate) fn sensed<T: RealField + Copy>(
     cfg: &Config<T>,
     state: &State<T>,
     m_raw: &Measurement<T>,
+    trig: &crate::kinematics::DualTrig<T>,
     dt: T,
 ) -> Sensed<T> {
     let zv = [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t];
@@ -55,6 +57,7 @@ pub(crate) fn sensed<T: RealField + Copy>(
         &state.grasp_bias,
         &state.wrench_fusion,
         m_raw,
+        trig,
         dt,
     );
     if let Some(w) = &fusion {
@@ -81,6 +84,7 @@ fn fused<T: RealField + Copy>(
     gb: &super::GraspBiasEstimator<T>,
     wf: &WrenchFusion<T>,
     m_raw: &Measurement<T>,
+    trig: &crate::kinematics::DualTrig<T>,
     dt: T,
 ) -> Option<WrenchFusion<T>> {
     cfg.wrench_fusion_tau_s.map(|tau_c| {
@@ -88,11 +92,11 @@ fn fused<T: RealField + Copy>(
             Some(_) => (gb.lengths(), gb.theta_d()),
             None => (est.theta_k, est.theta_d),
         };
-        wf.updated(
+        wf.updated_with_trig(
             &cfg.arm,
+            trig,
             &theta_k,
             &theta_d,
-            &m_raw.q,
             &m_raw.qd,
             &m_raw.f_e,
             cfg.gravity,

@@ -35,7 +35,7 @@
 
 use nalgebra::{RealField, SVector, Vector3, Vector6};
 
-use crate::kinematics::DualArm;
+use crate::kinematics::{DualArm, DualTrig};
 use crate::regressors::{ARM_DYN_PARAMS, arm_dynamics_regressors};
 
 /// State of the wrench fusion.
@@ -75,9 +75,24 @@ pub fn model_wrenches<T: RealField + Copy>(
     tau: &Vector6<T>,
     gravity: T,
 ) -> Option<[Vector3<T>; 2]> {
-    let trig = arm.trig(q);
-    let y = arm_dynamics_regressors(&trig, qd, qd, qdd, gravity);
-    let j = arm.jacobian_with(&trig, theta_k);
+    model_wrenches_with_trig(arm, &arm.trig(q), theta_k, theta_d, qd, qdd, tau, gravity)
+}
+
+/// [`model_wrenches`] from the link trigonometry of `q` ([`DualArm::trig`]), which the control
+/// step computes once for everything that needs it.
+#[allow(clippy::too_many_arguments)]
+pub fn model_wrenches_with_trig<T: RealField + Copy>(
+    arm: &DualArm<T>,
+    trig: &DualTrig<T>,
+    theta_k: &Vector6<T>,
+    theta_d: &[SVector<T, ARM_DYN_PARAMS>; 2],
+    qd: &Vector6<T>,
+    qdd: &Vector6<T>,
+    tau: &Vector6<T>,
+    gravity: T,
+) -> Option<[Vector3<T>; 2]> {
+    let y = arm_dynamics_regressors(trig, qd, qd, qdd, gravity);
+    let j = arm.jacobian_with(trig, theta_k);
     let [t1, t2, t3, t4, t5, t6] = [tau[0], tau[1], tau[2], tau[3], tau[4], tau[5]];
     let taus = [Vector3::new(t1, t2, t3), Vector3::new(t4, t5, t6)];
     let mut out = [Vector3::zeros(); 2];
@@ -101,9 +116,7 @@ impl<T: RealField + Copy> WrenchFusion<T> {
     /// The filter after one F/T reading `f_meas`, at joints `q` and rates `qd` (after the
     /// period the last [`Self::applied`] torque acted over), with time constant `tau_c_s` (s)
     /// and period `dt` (s).
-    // Not inlined: its regressors and LU stay off the law's (16 KiB-budget) step frame.
     #[allow(clippy::too_many_arguments)]
-    #[inline(never)]
     pub fn updated(
         &self,
         arm: &DualArm<T>,
@@ -116,9 +129,31 @@ impl<T: RealField + Copy> WrenchFusion<T> {
         tau_c_s: T,
         dt: T,
     ) -> Self {
+        let trig = arm.trig(q);
+        self.updated_with_trig(
+            arm, &trig, theta_k, theta_d, qd, f_meas, gravity, tau_c_s, dt,
+        )
+    }
+
+    /// [`Self::updated`] with the link trigonometry of `q` ([`DualArm::trig`]) given.
+    // Not inlined: its regressors and LU stay off the law's (16 KiB-budget) step frame.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    pub fn updated_with_trig(
+        &self,
+        arm: &DualArm<T>,
+        trig: &DualTrig<T>,
+        theta_k: &Vector6<T>,
+        theta_d: &[SVector<T, ARM_DYN_PARAMS>; 2],
+        qd: &Vector6<T>,
+        f_meas: &[Vector3<T>; 2],
+        gravity: T,
+        tau_c_s: T,
+        dt: T,
+    ) -> Self {
         let model = self.last.and_then(|(tau, qd_prev)| {
             let qdd = (qd - qd_prev) / dt;
-            model_wrenches(arm, theta_k, theta_d, q, qd, &qdd, &tau, gravity)
+            model_wrenches_with_trig(arm, trig, theta_k, theta_d, qd, &qdd, &tau, gravity)
         });
         let Some(model) = model else {
             // No model wrench: the reading as given, the correction primed from it next time.

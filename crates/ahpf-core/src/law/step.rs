@@ -51,7 +51,10 @@ impl<T: RealField + Copy> Controller<T> {
         // poses `x_e1, x_e2, x_t`; with the encoder-aided headings and the wrench fusion the
         // measurement the law reads is their copy (`estimators::sensing`); the payload
         // identification keeps the camera twists and the F/T readings of `m_raw`.
-        let sensed = crate::estimators::sensing::sensed(&self.config, state, m_raw, dt);
+        // Link trigonometry once per step, shared by every kinematic and dynamic map below
+        // and by the wrench fusion's model (the preprocessing changes no joint angle).
+        let trig = self.config.arm.trig(&m_raw.q);
+        let sensed = crate::estimators::sensing::sensed(&self.config, state, m_raw, &trig, dt);
         let (vision_next, [x_e1, x_e2, x_t]) = (sensed.vision, sensed.poses);
         if sensed.fusion.is_some() {
             state.pending_fusion = sensed.fusion;
@@ -204,8 +207,6 @@ impl<T: RealField + Copy> Controller<T> {
 
         // Estimated kinematics and the damped pseudoinverse (eqs. 16–17, 27).
         let qds = split(&m.qd);
-        // Link trigonometry once per step, shared by every kinematic and dynamic map below.
-        let trig = cfg.arm.trig(&m.q);
         if cfg.grasp_bias.is_some() {
             state.step_trig = Some(trig);
         }
