@@ -1,8 +1,9 @@
 //! Criterion benchmarks of the simulator (issue 5): `sim_step/S2`, one control period of the
 //! closed loop (sensors, AHPF step, rapier physics with its substeps), and `scenario/S2_ahpf`,
-//! a whole 10 s S2 run (10 000 periods, trace and metrics included; target ≤ 0.3 s), both with
-//! the plant's default solver setting; `sim_step/S2_4x8` is the step at the pre-issue-11
-//! default (4 substeps × 8 iterations), for the ratio in one run.
+//! a whole S2 run of the default law (its 10 s tare maneuver, then the 10 s task: 20 000
+//! periods, trace and metrics included), both with the plant's default solver setting; `sim_step/S2_4x8` is the step at the pre-issue-11
+//! default (4 substeps × 8 iterations), for the ratio in one run; `scenario/S2_ahpf_paper`, the
+//! paper law without the default law's tare maneuver (10 s simulated, as the landed bench).
 //!
 //! Full run (report these numbers, never assert them):
 //! `cargo bench --bench simulation -- --warm-up-time 1 --measurement-time 3`.
@@ -11,7 +12,7 @@
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-use ahpf::sim::{RunOptions, ScenarioId, Scheme, Simulation, run_scenario};
+use ahpf::sim::{Preset, RunOptions, ScenarioId, Scheme, Simulation, run_scenario};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 /// `sim_step/S2` walks t ∈ [2, 10) s of S2 (in contact after the approach) and rebuilds the
@@ -101,6 +102,20 @@ fn scenario(c: &mut Criterion) {
         b.iter(|| {
             let mut o = RunOptions::new(ScenarioId::S2, Scheme::Ahpf).expect("S2 options");
             o.plant.substeps = 1;
+            let r = Simulation::new(o)
+                .and_then(|s| s.run(None))
+                .expect("S2 runs");
+            assert!(r.fault.is_none(), "S2 with AHPF faulted: {:?}", r.fault);
+            r.metrics
+        })
+    });
+    // The paper law (no tare maneuver: 10 s simulated, as the landed code's `S2_ahpf` was) at
+    // the default solver setting, for a like-for-like ratio against issue 11's landed code.
+    g.bench_function("S2_ahpf_paper", |b| {
+        b.iter(|| {
+            let o = RunOptions::new(ScenarioId::S2, Scheme::Ahpf)
+                .and_then(|o| o.with_gains(Preset::Paper))
+                .expect("S2 options");
             let r = Simulation::new(o)
                 .and_then(|s| s.run(None))
                 .expect("S2 runs");
