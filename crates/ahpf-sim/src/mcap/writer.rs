@@ -23,7 +23,8 @@ pub enum TraceCompression {
     /// zstd (default level), single-threaded.
     #[default]
     Zstd,
-    /// lz4.
+    /// lz4 (the `lz4` feature).
+    #[cfg(feature = "lz4")]
     Lz4,
 }
 
@@ -104,6 +105,7 @@ impl McapSink {
         let compression = match opts.compression {
             TraceCompression::None => None,
             TraceCompression::Zstd => Some(::mcap::Compression::Zstd),
+            #[cfg(feature = "lz4")]
             TraceCompression::Lz4 => Some(::mcap::Compression::Lz4),
         };
         let mut writer = ::mcap::WriteOptions::new()
