@@ -14,10 +14,10 @@ step "clippy (workspace, all targets, warnings are errors)"
 cargo clippy --workspace --all-targets -- -D warnings
 
 step "Rust tests (release: the closed-loop scenarios run 10 s of physics each)"
-cargo test --release --workspace --exclude ahpf-py
+cargo test --release --workspace --exclude ahpf-py --exclude ahpf-py-ext
 
 step "docs"
-RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace --exclude ahpf-py
+RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace --exclude ahpf-py --exclude ahpf-py-ext
 
 if [ -d firmware ]; then
   step "freestanding firmware loop (no_std, no libc, no allocator)"
