@@ -97,13 +97,7 @@ pub fn sin_cos_f64(x: f64) -> (f64, f64) {
     let horner = |c: &[f64; 6]| c.iter().fold(0.0, |acc, k| acc * z + k);
     let sp = r + r * z * horner(&S);
     let cp = 1.0 - 0.5 * z + z * z * horner(&C);
-    let (s, c) = match (j >> 1) & 3 {
-        0 => (sp, cp),
-        1 => (cp, -sp),
-        2 => (-sp, -cp),
-        _ => (-cp, sp),
-    };
-    (if x < 0.0 { -s } else { s }, c)
+    by_octant(j, sp, cp, x < 0.0)
 }
 
 /// `(sin x, cos x)` in single precision only (see the module documentation).
@@ -132,13 +126,20 @@ pub fn sin_cos_f32(x: f32) -> (f32, f32) {
         * z
         - 0.5 * z
         + 1.0;
+    by_octant(j, sp, cp, x < 0.0)
+}
+
+/// `(sin, cos)` of `±(jπ/4 + r)` from `sp = sin r`, `cp = cos r` (`j` even; `negative` for
+/// the lower sign): the octant's swap and signs, then the odd symmetry of the sine.
+#[inline]
+fn by_octant<T: core::ops::Neg<Output = T> + Copy>(j: u32, sp: T, cp: T, negative: bool) -> (T, T) {
     let (s, c) = match (j >> 1) & 3 {
         0 => (sp, cp),
         1 => (cp, -sp),
         2 => (-sp, -cp),
         _ => (-cp, sp),
     };
-    (if x < 0.0 { -s } else { s }, c)
+    (if negative { -s } else { s }, c)
 }
 
 #[cfg(test)]
