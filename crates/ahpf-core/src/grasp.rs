@@ -103,12 +103,16 @@ pub fn squeeze_direction<T: RealField + Copy>(
 ) -> Option<Vector6<T>> {
     let d = p1 - p2;
     let n = d.norm();
-    if !(n > <T as approx::AbsDiffEq>::default_epsilon()) {
-        return None;
-    }
+    (n > <T as approx::AbsDiffEq>::default_epsilon()).then(|| squeeze_from_chord(&d, n))
+}
+
+/// [`squeeze_direction`] from the chord `d = p₁ − p₂` and its length `n = |d| > ε` (m), for a
+/// caller that has them already.
+#[inline]
+pub(crate) fn squeeze_from_chord<T: RealField + Copy>(d: &Vector2<T>, n: T) -> Vector6<T> {
     let u = d / (n * sqrt2::<T>());
     let z = T::zero();
-    Some(Vector6::new(-u.x, -u.y, z, u.x, u.y, z))
+    Vector6::new(-u.x, -u.y, z, u.x, u.y, z)
 }
 
 /// Internal-force projector `N = I − J_o (J_oᵀJ_o)⁻¹ J_oᵀ` (eq. 12, C3): projects grasp

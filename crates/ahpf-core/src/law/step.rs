@@ -129,9 +129,13 @@ impl<T: RealField + Copy> Controller<T> {
         };
         // The failure tested first and the geometry built by value: through the `Option` of
         // `GraspGeometry::new` the 0.8 KB payload was copied out every step.
-        let Some(squeeze) = crate::grasp::squeeze_direction(&p1, &p2) else {
+        // The grasp chord once, for the squeeze direction here and the internal basis below.
+        let chord = p1 - p2;
+        let chord_m = chord.norm();
+        if !(chord_m > <T as approx::AbsDiffEq>::default_epsilon()) {
             return Err(StepError::GraspInconsistent { distance_m: 0.0 });
-        };
+        }
+        let squeeze = crate::grasp::squeeze_from_chord(&chord, chord_m);
         let geom = GraspGeometry::with_squeeze(squeeze, &p1, &p2, &pt, &x_o);
         let f_e6 = join(&m.f_e[0], &m.f_e[1]);
         // The F/T biases fused from the joint torques and the RLS (pre-step;
@@ -150,8 +154,6 @@ impl<T: RealField + Copy> Controller<T> {
             InternalControl::Squeeze => (T::one(), 1),
             InternalControl::Full { length_scale_m } => (length_scale_m, 3),
         };
-        let chord = p1 - p2;
-        let chord_m = chord.norm();
         if !InternalBasis::is_defined(chord_m, l_scale) {
             return Err(StepError::GraspInconsistent { distance_m: 0.0 });
         }
