@@ -30,11 +30,15 @@ pub mod surface;
 pub mod trig;
 pub mod types;
 
-/// Whether every element is finite: over the plain slice (nalgebra's iterators cost several
-/// times more) and without short-circuiting, so the test has no branches and vectorises.
+/// Whether every element is finite, as `x − x == 0` (`+0` for finite `x`, NaN for `±∞` and
+/// NaN): over the plain slice (nalgebra's iterators cost several times more) and without
+/// short-circuiting, so the test has no branches. (`is_finite`, `|x| < ∞`, cost 70 more
+/// instructions per f64 control cycle: callgrind, paper preset.)
 #[inline]
+#[allow(clippy::eq_op)] // `x − x` is the test: 0 or NaN.
 pub(crate) fn all_finite<T: nalgebra::RealField + Copy>(v: &[T]) -> bool {
-    v.iter().fold(true, |ok, x| ok & x.is_finite())
+    let z = T::zero();
+    v.iter().fold(true, |ok, x| ok & ((*x - *x) == z))
 }
 
 pub use config::{Config, ConfigBuilder, Gains, Scheme};

@@ -435,19 +435,25 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             return;
         }
         let k = eps / denom;
-        let [phs] = &ph.data.0;
-        // `|P_ij − (P h)_i (P h)_j k| ≤ max|P| + max|P h|² |k|`: when that stays below
-        // `IN_PLACE_LIMIT` the update cannot overflow and is applied in place (no copy of `P`,
-        // no finiteness test of its 100 entries); otherwise it is formed out of place and
-        // committed only if finite. The two paths compute the same entries, bit for bit.
-        // (A finite `θ` after the update implies a finite `P h`.)
-        let a = max_abs(phs);
-        let grow = a * a * k.abs();
+        // The rank-one term `k (P h)(P h)ᵀ` as `g sᵀ` with `g = √|k| P h` and `s = ±g` (the
+        // sign of `k`): one multiply per entry, and entry `(i, j)` is `g_i s_j`, `(j, i)` is
+        // `g_j s_i`, the same product up to an exact sign, so `P` stays exactly symmetric.
+        let root = k.abs().sqrt();
+        let g = ph * root;
+        let s = if k < T::zero() { -g } else { g };
+        let ([gs], [ss]) = (&g.data.0, &s.data.0);
+        // `|P_ij − g_i s_j| ≤ max|P| + max|g|²`: when that stays below `IN_PLACE_LIMIT` the
+        // update cannot overflow and is applied in place (no copy of `P`, no finiteness test
+        // of its 100 entries); otherwise it is formed out of place and committed only if
+        // finite. The two paths compute the same entries, bit for bit. (A finite `θ` after
+        // the update implies a finite `P h`.)
+        let a = max_abs(gs);
+        let grow = a * a;
         let limit = T::from_subset(&IN_PLACE_LIMIT);
         if grow.is_finite() && self.cov_abs_bound + grow <= limit {
-            for (col, pj) in self.cov.data.0.iter_mut().zip(phs) {
-                for (c, pi) in col.iter_mut().zip(phs) {
-                    *c -= *pi * *pj * k;
+            for (col, sj) in self.cov.data.0.iter_mut().zip(ss) {
+                for (c, gi) in col.iter_mut().zip(gs) {
+                    *c -= *gi * *sj;
                 }
             }
             self.cov_abs_bound += grow;
@@ -455,9 +461,9 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             return;
         }
         let mut cov = Cov::<T>::zeros();
-        for ((out, col), pj) in cov.data.0.iter_mut().zip(&self.cov.data.0).zip(phs) {
-            for ((o, c), pi) in out.iter_mut().zip(col).zip(phs) {
-                *o = *c - *pi * *pj * k;
+        for ((out, col), sj) in cov.data.0.iter_mut().zip(&self.cov.data.0).zip(ss) {
+            for ((o, c), gi) in out.iter_mut().zip(col).zip(gs) {
+                *o = *c - *gi * *sj;
             }
         }
         if all_finite(cov.as_slice()) {

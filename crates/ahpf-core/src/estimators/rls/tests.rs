@@ -1,4 +1,5 @@
-//! Unit tests of the RLS's in-place row update (module [`super`]).
+//! Unit tests of the RLS's row update (module [`super`]).
+#![allow(clippy::indexing_slicing)]
 
 extern crate std;
 use super::*;
@@ -61,6 +62,11 @@ fn in_place_row_update_is_bit_identical_to_the_out_of_place_one() {
             slow.update(&cfg, &s, 9.81, 1e-3);
             assert_eq!(fast.theta, slow.theta);
             assert_eq!(fast.cov, slow.cov);
+            assert_eq!(
+                fast.cov,
+                fast.cov.transpose(),
+                "P must stay exactly symmetric"
+            );
             let m = max_abs(fast.cov.as_slice());
             assert!(m <= fast.cov_abs_bound * (1.0 + 1e-9), "{m} > bound");
         }
@@ -69,5 +75,65 @@ fn in_place_row_update_is_bit_identical_to_the_out_of_place_one() {
             "the in-place path ran {in_place_rows} times"
         );
         assert_ne!(fast.theta, RlsEstimator::new(&cfg, &guess).theta);
+    }
+}
+
+/// One row against the recursion of the module doc written out independently:
+/// `ε = μ − (1 − μ)/r` (`r = hᵀ P h`) while `P` is within its prior, else 1;
+/// `θ ← θ + P h (y − hᵀ θ)/(1 + ε r)`, `P ← P − ε (P h)(P h)ᵀ/(1 + ε r)`, from a full
+/// (non-diagonal) `P` reached by running samples first. Without forgetting, and with a weak
+/// row under forgetting, where `ε < 0` (information removed along `h`).
+#[test]
+fn row_update_matches_the_recursion_written_out() {
+    let guess = InertialEstimate {
+        mass_kg: 1.0,
+        tip_to_com_obj: Vector2::new(0.0, 0.1),
+        inertia_kgm2: 0.02,
+    };
+    for (mu, h_scale, eps_negative) in [(1.0, 1.0, false), (0.99, 0.05, true)] {
+        let mut cfg = RlsConfig::<f64>::untared();
+        cfg.forgetting = mu;
+        let mut est: RlsEstimator<f64> = RlsEstimator::new(&cfg, &guess);
+        for s in samples(1000) {
+            est.update(&cfg, &s, 9.81, 1e-3);
+        }
+        let (p, theta, s2) = (est.cov, est.theta, est.scale.var);
+        assert!(p.upper_triangle() != Cov::<f64>::from_diagonal(&p.diagonal()));
+        let h = RlsTheta::from_fn(|i, _| h_scale * (0.3 + 0.1 * i as f64 - 0.02 * (i * i) as f64));
+        let y = 1.7 * h_scale;
+        est.rls_row(&cfg, &h, y);
+        let mut ph = RlsTheta::<f64>::zeros();
+        for i in 0..RLS_PARAMS {
+            for j in 0..RLS_PARAMS {
+                ph[i] += p[(i, j)] * h[j];
+            }
+        }
+        let r: f64 = (0..RLS_PARAMS).map(|i| h[i] * ph[i]).sum();
+        let within = (0..RLS_PARAMS).all(|i| p[(i, i)] * s2 <= est.prior_var[i])
+            && p.trace() * s2 <= cfg.max_covariance_trace;
+        let eps = if within && mu < 1.0 {
+            mu - (1.0 - mu) / r
+        } else {
+            1.0
+        };
+        assert_eq!(eps < 0.0, eps_negative, "ε = {eps}, r = {r}");
+        let denom = 1.0 + eps * r;
+        let err = y - (0..RLS_PARAMS).map(|i| h[i] * theta[i]).sum::<f64>();
+        for i in 0..RLS_PARAMS {
+            let want: f64 = theta[i] + ph[i] * err / denom;
+            assert!(
+                (est.theta[i] - want).abs() <= 1e-12 * (1.0 + want.abs()),
+                "θ[{i}]"
+            );
+            for j in 0..RLS_PARAMS {
+                let want: f64 = p[(i, j)] - eps * ph[i] * ph[j] / denom;
+                let tol = 1e-12 * (p[(i, i)] * p[(j, j)]).sqrt();
+                assert!(
+                    (est.cov[(i, j)] - want).abs() <= tol,
+                    "P[{i},{j}] (μ = {mu})"
+                );
+            }
+        }
+        assert_eq!(est.cov, est.cov.transpose());
     }
 }
