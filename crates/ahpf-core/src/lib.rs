@@ -41,6 +41,16 @@ pub(crate) fn all_finite<T: nalgebra::RealField + Copy>(v: &[T]) -> bool {
     v.iter().fold(true, |ok, x| ok & ((*x - *x) == z))
 }
 
+/// `Σ (x − x)`: exactly `0` when every element is finite (a sum of `+0`s), NaN when any is
+/// `±∞` or NaN. Probes of several arrays add, so one comparison tests them all (the fast
+/// path of `law::validate`); in order, so no vector code, which over a few short arrays is
+/// cheaper than one [`all_finite`] test each.
+#[inline]
+#[allow(clippy::eq_op)] // `x − x` is the test: 0 or NaN.
+pub(crate) fn nan_probe<T: nalgebra::RealField + Copy>(v: &[T]) -> T {
+    v.iter().fold(T::zero(), |acc, x| acc + (*x - *x))
+}
+
 pub use config::{Config, ConfigBuilder, Gains, Scheme};
 pub use error::{ConfigError, StepError};
 pub use law::{Controller, Diagnostics, State};

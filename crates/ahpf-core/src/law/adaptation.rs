@@ -52,7 +52,10 @@ pub fn project<T: RealField + Copy, const N: usize>(
     let mut p = *v;
     let mut at = false;
     for ((x, lo), hi) in arr_mut(&mut p).iter_mut().zip(arr(&b.lo)).zip(arr(&b.hi)) {
-        *x = x.max(*lo).min(*hi);
+        // Selects, not `max`/`min` (whose NaN rule costs several instructions per element and
+        // would replace a NaN by `lo`): a NaN stays NaN and fails the step's finiteness test.
+        let y = if *x < *lo { *lo } else { *x };
+        *x = if y > *hi { *hi } else { y };
         // Bitwise, not short-circuit: no branches, so the loop vectorises.
         at |= (lo < hi) & ((*x <= *lo) | (*x >= *hi));
     }

@@ -21,7 +21,7 @@ use crate::types::{Command, Measurement, Reference};
 use super::internal::InternalBasis;
 use super::{
     AtBound, Controller, JOD_CENTRE_MAX_REL_STD, State, adaptation, contact_state, finite,
-    integrals, join, reference, rt_jt, split, torque, xy,
+    integrals, join, probe, reference, rt_jt, split, torque, xy,
 };
 
 impl<T: RealField + Copy> Controller<T> {
@@ -437,15 +437,20 @@ impl<T: RealField + Copy> Controller<T> {
             let c_len = inertial.tip_to_com_obj.norm();
             at_bound.com = c_len >= b.max_tip_to_com_m * T::from_subset(&(1.0 - 1e-9));
         }
-        let est_ok = finite(&est_next.theta_k)
-            && est_next.theta_d.iter().all(finite)
-            && finite(&est_next.theta_jod)
-            && finite(&est_next.theta_ft)
-            && finite(&est_next.theta_fi);
-        let estimators_ok = finite(rls_next.theta())
-            && com_next.f_hat.iter().all(finite)
-            && vision_next.pose.iter().all(finite);
-        if !est_ok || !estimators_ok || !finite(&qdd_r) {
+        // Every estimate the step leaves, and `q̈_r`, finite: one probe sum (`nan_probe`).
+        let [f0, f1, f2] = &com_next.f_hat;
+        let [v0, v1, v2] = &vision_next.pose;
+        let outputs = probe(&est_next.theta_k)
+            + probe(&est_next.theta_d[0])
+            + probe(&est_next.theta_d[1])
+            + probe(&est_next.theta_jod)
+            + probe(&est_next.theta_ft)
+            + probe(&est_next.theta_fi)
+            + probe(rls_next.theta())
+            + (probe(f0) + probe(f1) + probe(f2))
+            + (probe(v0) + probe(v1) + probe(v2))
+            + probe(&qdd_r);
+        if outputs != T::zero() {
             return Err(StepError::NonFiniteOutput);
         }
 

@@ -7,7 +7,7 @@ use crate::error::{Input, StepError};
 use crate::surface::Surface;
 use crate::types::{Measurement, Reference};
 
-use super::{Controller, finite, xy};
+use super::{Controller, finite, probe, xy};
 
 impl<T: RealField + Copy> Controller<T> {
     /// Checks every input against the configured limits.
@@ -19,6 +19,44 @@ impl<T: RealField + Copy> Controller<T> {
         if !(dt > T::zero() && dt <= lim.dt_max_s) {
             return Err(StepError::InvalidTimeStep);
         }
+        // Fast path: one sum over every input is 0 exactly when all are finite; only when it
+        // is not are the inputs tested one by one, to name the first non-finite one.
+        #[allow(clippy::eq_op)] // `x − x`: 0 or NaN.
+        let scalars = (r.lambda_id - r.lambda_id) + (r.lambda_td - r.lambda_td);
+        let surface = match r.surface {
+            Surface::None => T::zero(),
+            Surface::Flat { point, normal } => probe(&point) + probe(&normal),
+            #[allow(clippy::eq_op)]
+            Surface::Disc { centre, radius } => probe(&centre) + (radius - radius),
+        };
+        let all = probe(&m.q)
+            + probe(&m.qd)
+            + probe(&m.x_e[0])
+            + probe(&m.x_e[1])
+            + probe(&m.xd_e[0])
+            + probe(&m.xd_e[1])
+            + probe(&m.x_t)
+            + probe(&m.xd_t)
+            + probe(&m.f_e[0])
+            + probe(&m.f_e[1])
+            + probe(&r.x_td)
+            + probe(&r.xd_td)
+            + probe(&r.xdd_td)
+            + scalars
+            + surface;
+        if all != T::zero() {
+            Self::name_non_finite(m, r)?;
+        }
+        if !r.surface.is_valid() {
+            return Err(StepError::SurfaceUndefined);
+        }
+        self.check_ranges(m)
+    }
+
+    /// The first non-finite input, as an error (the slow path of [`Self::validate`]).
+    #[cold]
+    #[inline(never)]
+    fn name_non_finite(m: &Measurement<T>, r: &Reference<T>) -> Result<(), StepError> {
         let checks: [(bool, Input); 11] = [
             (finite(&m.q), Input::JointAngles),
             (finite(&m.qd), Input::JointRates),
@@ -52,9 +90,12 @@ impl<T: RealField + Copy> Controller<T> {
         if !surface_finite {
             return Err(StepError::NonFinite(Input::Surface));
         }
-        if !r.surface.is_valid() {
-            return Err(StepError::SurfaceUndefined);
-        }
+        Ok(())
+    }
+
+    /// The configured limits on angles, rates, wrenches and the grasp and tip geometry.
+    fn check_ranges(&self, m: &Measurement<T>) -> Result<(), StepError> {
+        let lim = &self.config.limits;
         for (j, ((q, lo), hi)) in
             m.q.as_slice()
                 .iter()

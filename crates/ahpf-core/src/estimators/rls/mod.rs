@@ -483,7 +483,12 @@ const IN_PLACE_LIMIT: f64 = 1.0e30;
 /// finiteness separately).
 #[inline]
 fn max_abs<T: RealField + Copy>(v: &[T]) -> T {
-    v.iter().fold(T::zero(), |m, x| m.max(x.abs()))
+    // A select, not `max` (its NaN rule costs several instructions per element); a NaN
+    // compares false and is skipped, as `max` would skip it.
+    v.iter().fold(T::zero(), |m, x| {
+        let a = x.abs();
+        if a > m { a } else { m }
+    })
 }
 
 #[cfg(test)]
