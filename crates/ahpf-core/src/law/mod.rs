@@ -57,7 +57,7 @@ pub(crate) fn finite<T: RealField + Copy, const N: usize>(v: &SVector<T, N>) -> 
 }
 
 /// [`crate::nan_probe`] of a static vector: `0` when finite, NaN otherwise.
-#[inline]
+#[inline(always)]
 pub(crate) fn probe<T: RealField + Copy, const N: usize>(v: &SVector<T, N>) -> T {
     let [a] = &v.data.0;
     crate::nan_probe(a)

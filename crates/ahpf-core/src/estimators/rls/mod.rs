@@ -374,10 +374,10 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         let mut used = Vector3::zeros();
         for (i, y) in [yf.x, yf.y, yf.z].into_iter().enumerate().take(n_rows) {
             let hr = self.h_filt.row(i).transpose();
-            self.rls_row(cfg, &hr, y);
-            // A-posteriori residual, in noise units.
+            // The a-posteriori residual, in noise units.
+            let post = self.rls_row(cfg, &hr, y);
             if let (Some(e), Some(u)) = (resid.get_mut(i), used.get_mut(i)) {
-                *e = y - hr.dot(&self.theta);
+                *e = post;
                 *u = T::one();
             }
         }
@@ -392,7 +392,8 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         self.since_restart_s = T::zero();
     }
 
-    /// One scalar update with directional forgetting (module doc).
+    /// One scalar update with directional forgetting (module doc); returns the a-posteriori
+    /// residual `y − hᵀθ` (the a-priori one when the row is skipped).
     ///
     /// `P` is kept exactly symmetric (it starts diagonal and every update is a symmetric
     /// rank-one term), so `P h` and the update are formed over the plain arrays, without
@@ -400,11 +401,12 @@ impl<T: RealField + Copy> RlsEstimator<T> {
     // Not inlined: inlined twice into `update` it cost 147 more instructions per f64 cycle
     // (31 in f32; callgrind, paper preset), from register pressure in the caller.
     #[inline(never)]
-    fn rls_row(&mut self, cfg: &RlsConfig<T>, h: &RlsTheta<T>, y: T) {
+    fn rls_row(&mut self, cfg: &RlsConfig<T>, h: &RlsTheta<T>, y: T) -> T {
+        let err = y - h.dot(&self.theta);
         let ph = self.cov * h;
         let r = h.dot(&ph);
         if !(r.is_finite() && r > cfg.excitation_min && r > T::zero()) {
-            return;
+            return err;
         }
         let mu = cfg.forgetting;
         let s2 = self.scale.var;
@@ -427,13 +429,15 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         };
         let denom = T::one() + eps * r;
         if !(denom > T::zero()) {
-            return;
+            return err;
         }
-        let err = y - h.dot(&self.theta);
         let theta = self.theta + ph * (err / denom);
         if !all_finite(theta.as_slice()) {
-            return;
+            return err;
         }
+        // `y − hᵀθ_new = err (1 − r/denom) = err (1 − (1 − ε) r)/denom`, the last form exact
+        // for ε = 1 (no cancellation against the a-priori error).
+        let post = err * (T::one() - (T::one() - eps) * r) / denom;
         let k = eps / denom;
         // The rank-one term `k (P h)(P h)ᵀ` as `g sᵀ` with `g = √|k| P h` and `s = ±g` (the
         // sign of `k`): one multiply per entry, and entry `(i, j)` is `g_i s_j`, `(j, i)` is
@@ -458,7 +462,7 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             }
             self.cov_abs_bound += grow;
             self.theta = theta;
-            return;
+            return post;
         }
         let mut cov = Cov::<T>::zeros();
         for ((out, col), sj) in cov.data.0.iter_mut().zip(&self.cov.data.0).zip(ss) {
@@ -470,6 +474,9 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             self.theta = theta;
             self.cov = cov;
             self.cov_abs_bound = max_abs(self.cov.as_slice());
+            post
+        } else {
+            err
         }
     }
 }

@@ -101,7 +101,12 @@ fn row_update_matches_the_recursion_written_out() {
         assert!(p.upper_triangle() != Cov::<f64>::from_diagonal(&p.diagonal()));
         let h = RlsTheta::from_fn(|i, _| h_scale * (0.3 + 0.1 * i as f64 - 0.02 * (i * i) as f64));
         let y = 1.7 * h_scale;
-        est.rls_row(&cfg, &h, y);
+        let post = est.rls_row(&cfg, &h, y);
+        let direct: f64 = y - (0..RLS_PARAMS).map(|i| h[i] * est.theta[i]).sum::<f64>();
+        assert!(
+            (post - direct).abs() <= 1e-12 * y.abs(),
+            "{post} vs {direct}"
+        );
         let mut ph = RlsTheta::<f64>::zeros();
         for i in 0..RLS_PARAMS {
             for j in 0..RLS_PARAMS {
