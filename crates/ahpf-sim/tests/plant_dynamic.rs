@@ -10,7 +10,18 @@
 
 use ahpf_core::surface::Surface;
 use ahpf_sim::environment;
-use ahpf_sim::plant::{Plant, PlantConfig, PlantState, SystemParams};
+use ahpf_sim::plant::{Plant, PlantConfig, PlantLayout, PlantState, SystemParams};
+
+/// The configuration these tests start from: the default, in the joint layout named by the
+/// environment variable `AHPF_PLANT_LAYOUT` (`multibody` or `impulse`) if it is set.
+fn base_config() -> PlantConfig {
+    let mut cfg = PlantConfig::default();
+    if let Ok(name) = std::env::var("AHPF_PLANT_LAYOUT") {
+        cfg.layout = PlantLayout::from_name(&name)
+            .unwrap_or_else(|| panic!("AHPF_PLANT_LAYOUT: unknown layout `{name}`"));
+    }
+    cfg
+}
 
 fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
     a[0] * b[1] - a[1] * b[0]
@@ -170,7 +181,7 @@ fn wrench_consistency(p: &SystemParams, r: &Run) -> (f64, f64) {
 
 #[test]
 fn wrist_wrenches_match_arm_inverse_dynamics_in_free_motion() {
-    let cfg = PlantConfig::default();
+    let cfg = base_config();
     let p = cfg.params.clone();
     let r = run(cfg, 1500, [0.0, 0.0]);
     let (err, acc) = wrench_consistency(&p, &r);
@@ -191,17 +202,14 @@ fn wrist_wrenches_match_arm_inverse_dynamics_in_contact() {
     let Surface::Flat { normal: n, .. } = environment::s2_flat() else {
         panic!("flat")
     };
-    let tip = Plant::new(PlantConfig::default())
-        .expect("plant")
-        .state()
-        .x_t;
+    let tip = Plant::new(base_config()).expect("plant").state().x_t;
     let d0 = 2e-3;
     let cfg = PlantConfig {
         environment: Surface::Flat {
             point: nalgebra::Vector2::new(tip[0] + d0 * n[0], tip[1] + d0 * n[1]),
             normal: n,
         },
-        ..PlantConfig::default()
+        ..base_config()
     };
     let p = cfg.params.clone();
     let k = p.contact_stiffness_n_per_m;
@@ -230,13 +238,13 @@ fn wrist_wrenches_match_arm_inverse_dynamics_in_contact() {
 #[test]
 fn object_inertia_reaches_the_dynamics() {
     // rapier's layout B ignored the object's inertia; here changing it must change the motion.
-    let base = PlantConfig::default();
+    let base = base_config();
     let heavy = PlantConfig {
         params: SystemParams {
             object_inertia_kgm2: 0.2,
             ..SystemParams::default()
         },
-        ..PlantConfig::default()
+        ..base_config()
     };
     let fall = |cfg: PlantConfig| {
         let mut plant = Plant::new(cfg).expect("plant");
@@ -258,7 +266,7 @@ fn object_inertia_reaches_the_dynamics() {
 #[test]
 fn chain_stays_closed_when_falling() {
     // Unactuated fall for 0.5 s: the loop must hold and the state stay finite.
-    let mut plant = Plant::new(PlantConfig::default()).expect("plant");
+    let mut plant = Plant::new(base_config()).expect("plant");
     let mut worst: f64 = 0.0;
     for _ in 0..500 {
         plant.step(&[0.0; 6]).expect("step");

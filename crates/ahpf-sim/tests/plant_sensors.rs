@@ -3,8 +3,19 @@
 #![allow(clippy::needless_range_loop)] // index loops mirror the state layout
 
 use ahpf_core::Measurement;
-use ahpf_sim::plant::{Plant, PlantConfig, PlantState};
+use ahpf_sim::plant::{Plant, PlantConfig, PlantLayout, PlantState};
 use ahpf_sim::sensors::{SensorConfig, Sensors};
+
+/// The configuration these tests start from: the default, in the joint layout named by the
+/// environment variable `AHPF_PLANT_LAYOUT` (`multibody` or `impulse`) if it is set.
+fn base_config() -> PlantConfig {
+    let mut cfg = PlantConfig::default();
+    if let Ok(name) = std::env::var("AHPF_PLANT_LAYOUT") {
+        cfg.layout = PlantLayout::from_name(&name)
+            .unwrap_or_else(|| panic!("AHPF_PLANT_LAYOUT: unknown layout `{name}`"));
+    }
+    cfg
+}
 
 /// A synthetic state whose every field is a distinct function of `k`, so shifts are visible.
 fn synth(base: &PlantState, k: usize) -> PlantState {
@@ -30,7 +41,7 @@ fn synth(base: &PlantState, k: usize) -> PlantState {
 }
 
 fn base() -> PlantState {
-    Plant::new(PlantConfig::default()).expect("plant").state()
+    Plant::new(base_config()).expect("plant").state()
 }
 
 fn state(k: usize) -> PlantState {
@@ -54,7 +65,7 @@ fn exact(r: &Measurement<f64>, s: &PlantState) -> bool {
 fn zero_noise_returns_the_state_exactly() {
     let mut sens = Sensors::new(SensorConfig::default()).expect("valid sensors");
     // A real plant state too, not only synthetic ones.
-    let real = Plant::new(PlantConfig::default()).expect("plant").state();
+    let real = Plant::new(base_config()).expect("plant").state();
     let r = sens.read(0.0, &real);
     assert!(exact(&r, &real));
     assert!(r.vision_fresh);

@@ -6,7 +6,18 @@
 
 use ahpf_core::surface::Surface;
 use ahpf_sim::environment;
-use ahpf_sim::plant::{Plant, PlantConfig, PlantState, SimError, SystemParams};
+use ahpf_sim::plant::{Plant, PlantConfig, PlantLayout, PlantState, SimError, SystemParams};
+
+/// The configuration these tests start from: the default, in the joint layout named by the
+/// environment variable `AHPF_PLANT_LAYOUT` (`multibody` or `impulse`) if it is set.
+fn base_config() -> PlantConfig {
+    let mut cfg = PlantConfig::default();
+    if let Ok(name) = std::env::var("AHPF_PLANT_LAYOUT") {
+        cfg.layout = PlantLayout::from_name(&name)
+            .unwrap_or_else(|| panic!("AHPF_PLANT_LAYOUT: unknown layout `{name}`"));
+    }
+    cfg
+}
 
 const DEG: f64 = core::f64::consts::PI / 180.0;
 
@@ -120,7 +131,7 @@ fn max_wrench_err(a: &[[f64; 3]; 2], b: &[[f64; 3]; 2]) -> f64 {
 
 #[test]
 fn initial_pose_matches_design_note() {
-    let plant = Plant::new(PlantConfig::default()).expect("plant");
+    let plant = Plant::new(base_config()).expect("plant");
     let s = plant.state();
     let close = |a: f64, b: f64, tol: f64| (a - b).abs() < tol;
     assert!(close(s.x_e[0][0], 0.150, 1e-5) && close(s.x_e[0][1], 0.59891, 1e-5));
@@ -150,7 +161,7 @@ fn initial_pose_matches_design_note() {
 
 #[test]
 fn gravity_hold_wrenches_match_closed_chain_statics() {
-    let mut plant = Plant::new(PlantConfig::default()).expect("plant");
+    let mut plant = Plant::new(base_config()).expect("plant");
     let p = plant.config().params.clone();
     let s0 = plant.state();
     // 20 N squeeze and a 0.3 N·m internal moment, so the internal directions are exercised.
@@ -176,7 +187,7 @@ fn wrench_distribution_follows_the_commanded_internal_force() {
     // Different internal wrenches, same load: the plant must report each one, not just a sum.
     let p = SystemParams::default();
     for (s_n, mu) in [(0.0, 0.0), (-5.0, 0.0), (35.0, -0.8)] {
-        let mut plant = Plant::new(PlantConfig::default()).expect("plant");
+        let mut plant = Plant::new(base_config()).expect("plant");
         let s0 = plant.state();
         let fe = designed_wrenches(&p, &s0, [0.0, 0.0], s_n, mu);
         let s = hold(&mut plant, fe, 300);
@@ -198,7 +209,7 @@ fn contact_force_is_stiffness_times_penetration_along_normal() {
     let Surface::Flat { normal: n, .. } = s2 else {
         panic!("s2 is flat")
     };
-    let plant0 = Plant::new(PlantConfig::default()).expect("plant");
+    let plant0 = Plant::new(base_config()).expect("plant");
     let tip = plant0.state().x_t;
     let d0 = 1e-3;
     let env = Surface::Flat {
@@ -207,7 +218,7 @@ fn contact_force_is_stiffness_times_penetration_along_normal() {
     };
     let cfg = PlantConfig {
         environment: env,
-        ..PlantConfig::default()
+        ..base_config()
     };
     let mut plant = Plant::new(cfg).expect("plant");
     let p = plant.config().params.clone();
@@ -258,7 +269,7 @@ fn deterministic_bit_identical_reruns() {
     let run = || {
         let cfg = PlantConfig {
             environment: environment::s3_disc(),
-            ..PlantConfig::default()
+            ..base_config()
         };
         let mut plant = Plant::new(cfg).expect("plant");
         let mut out = Vec::new();
@@ -291,7 +302,7 @@ fn deterministic_bit_identical_reruns() {
 
 #[test]
 fn non_finite_torque_is_rejected_and_leaves_the_plant_untouched() {
-    let mut plant = Plant::new(PlantConfig::default()).expect("plant");
+    let mut plant = Plant::new(base_config()).expect("plant");
     let before = plant.state();
     for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
         let mut tau = [0.0; 6];
@@ -309,7 +320,7 @@ fn non_finite_torque_is_rejected_and_leaves_the_plant_untouched() {
 fn invalid_configs_are_rejected() {
     let bad_dt = PlantConfig {
         dt_s: 0.0,
-        ..PlantConfig::default()
+        ..base_config()
     };
     assert!(matches!(
         Plant::new(bad_dt),
@@ -317,7 +328,7 @@ fn invalid_configs_are_rejected() {
     ));
     let bad_sub = PlantConfig {
         substeps: 0,
-        ..PlantConfig::default()
+        ..base_config()
     };
     assert!(matches!(
         Plant::new(bad_sub),
@@ -329,7 +340,7 @@ fn invalid_configs_are_rejected() {
     };
     let bad_mass = PlantConfig {
         params,
-        ..PlantConfig::default()
+        ..base_config()
     };
     assert!(matches!(
         Plant::new(bad_mass),
@@ -340,7 +351,7 @@ fn invalid_configs_are_rejected() {
             point: nalgebra::Vector2::new(0.0, 1.0),
             normal: nalgebra::Vector2::new(0.0, -2.0),
         },
-        ..PlantConfig::default()
+        ..base_config()
     };
     assert!(matches!(
         Plant::new(bad_env),
@@ -351,7 +362,7 @@ fn invalid_configs_are_rejected() {
     params.grasp_m[1][0] += 0.01;
     let bad_grasp = PlantConfig {
         params,
-        ..PlantConfig::default()
+        ..base_config()
     };
     assert!(matches!(
         Plant::new(bad_grasp),
@@ -362,7 +373,7 @@ fn invalid_configs_are_rejected() {
 #[test]
 fn unheld_chain_falls_under_gravity() {
     // Zero torque: the chain must move, downward, and stay closed.
-    let mut plant = Plant::new(PlantConfig::default()).expect("plant");
+    let mut plant = Plant::new(base_config()).expect("plant");
     let c0 = plant.state().com;
     for _ in 0..100 {
         plant.step(&[0.0; 6]).expect("step");

@@ -580,7 +580,7 @@ fn reference_converged_in_closed_loop() {
 mod vs_rapier {
     use super::*;
     use ahpf_core::surface::Surface;
-    use ahpf_sim::plant::{Plant, PlantConfig, SystemParams};
+    use ahpf_sim::plant::{Plant, PlantConfig, PlantLayout, SystemParams};
     use nalgebra::Vector2;
 
     /// The rapier plant with `substeps` and otherwise the default solver settings.
@@ -632,6 +632,15 @@ mod vs_rapier {
 
     /// [`run_rapier`] with the solver settings of `cfg`.
     fn run_rapier_with(scenario: Scenario, duration: f64, cfg: PlantConfig) -> (Vec<Sample>, f64) {
+        try_run_rapier(scenario, duration, cfg).expect("rapier step")
+    }
+
+    /// [`run_rapier_with`], returning the plant's error if it diverges.
+    fn try_run_rapier(
+        scenario: Scenario,
+        duration: f64,
+        cfg: PlantConfig,
+    ) -> Result<(Vec<Sample>, f64), ahpf_sim::plant::SimError> {
         let pd = Pd::new(scenario);
         let mut sp = rapier_with(scenario.env(), cfg);
         let n = (duration / DT).round() as usize;
@@ -640,12 +649,12 @@ mod vs_rapier {
         for k in 0..n {
             let s = sp.state();
             let tau = pd.torque(k as f64 * DT, &s.q, &s.qd);
-            sp.step(&tau).expect("rapier step");
+            sp.step(&tau)?;
             let s = sp.state();
             chain = chain.max(s.chain_violation_m);
             out.push((s.q, s.f_e));
         }
-        (out, chain)
+        Ok((out, chain))
     }
 
     /// Static: with the reference plant's holding torques (minimum-norm `F_e` balancing
@@ -794,15 +803,6 @@ mod vs_rapier {
     #[test]
     #[ignore = "measurement for SPEED.md (~1 min)"]
     fn accuracy_curve() {
-        let scenarios = [
-            Scenario::FlatContact,
-            Scenario::DiscContact,
-            Scenario::FreeFast,
-        ];
-        let refs: Vec<_> = scenarios
-            .iter()
-            .map(|&s| run_reference(s, 2.0, DEFAULT_SUBSTEP_S).0)
-            .collect();
         let mut settings = Vec::new();
         for substeps in [1, 2, 4, 8] {
             for iters in [1, 2, 4, 8] {
@@ -815,26 +815,67 @@ mod vs_rapier {
             (1, 8, 0, false),
             (1, 8, 2, false),
         ]);
+        print_curve(PlantLayout::MultibodyLoop, &settings);
+    }
+
+    /// The same curve for layout A (`PlantLayout::ImpulseJoints`: every joint an impulse
+    /// joint); run with `… -- --ignored --nocapture accuracy_curve_layout_a`.
+    #[test]
+    #[ignore = "measurement for SPEED.md (~1 min)"]
+    fn accuracy_curve_layout_a() {
+        let mut settings = Vec::new();
+        for substeps in [1, 2, 4, 8] {
+            for iters in [1, 2, 4, 8, 16] {
+                settings.push((substeps, iters, 1, false));
+            }
+        }
+        settings.extend([(1, 8, 1, true), (2, 8, 1, true), (2, 4, 1, true)]);
+        print_curve(PlantLayout::ImpulseJoints, &settings);
+    }
+
+    /// Prints the accuracy table of `layout` for the settings
+    /// `(substeps, PGS iterations, stabilization iterations, warm-start)`.
+    fn print_curve(layout: PlantLayout, settings: &[(usize, usize, usize, bool)]) {
+        let scenarios = [
+            Scenario::FlatContact,
+            Scenario::DiscContact,
+            Scenario::FreeFast,
+        ];
+        let refs: Vec<_> = scenarios
+            .iter()
+            .map(|&s| run_reference(s, 2.0, DEFAULT_SUBSTEP_S).0)
+            .collect();
+        println!("layout {}:", layout.name());
         println!(
             "| substeps | PGS iterations | stabilization | warm-start | max abs dq (rad) | \
              wrench RMS (N, N m) | loop violation (m) | bars |"
         );
         println!("|---|---|---|---|---|---|---|---|");
-        for (substeps, iters, stab, warm) in settings {
+        for &(substeps, iters, stab, warm) in settings {
             let cfg = PlantConfig {
                 substeps,
                 solver_iterations: iters,
                 stabilization_iterations: stab,
                 warmstart_joints: warm,
+                layout,
                 ..PlantConfig::default()
             };
             let (mut dq, mut rms, mut chain) = (0.0f64, 0.0f64, 0.0f64);
+            let mut diverged = None;
             for (s, r) in scenarios.iter().zip(&refs) {
-                let (run, ch) = run_rapier_with(*s, 2.0, cfg.clone());
-                let c = compare_samples(r, &run);
-                dq = dq.max(c.max_dq);
-                rms = rms.max(c.rms_df.iter().copied().fold(0.0, f64::max));
-                chain = chain.max(ch);
+                match try_run_rapier(*s, 2.0, cfg.clone()) {
+                    Ok((run, ch)) => {
+                        let c = compare_samples(r, &run);
+                        dq = dq.max(c.max_dq);
+                        rms = rms.max(c.rms_df.iter().copied().fold(0.0, f64::max));
+                        chain = chain.max(ch);
+                    }
+                    Err(e) => diverged = Some(format!("{s:?}: {e}")),
+                }
+            }
+            if let Some(e) = diverged {
+                println!("| {substeps} | {iters} | {stab} | {warm} | – | – | – | FAIL ({e}) |");
+                continue;
             }
             let ok = if dq <= 1e-3 && rms <= 0.1 {
                 "pass"

@@ -17,6 +17,7 @@ use ahpf_sim::limits::{MAX_DURATION_S, MAX_SUBSTEPS};
 use ahpf_sim::mcap::live::DEFAULT_LIVE_ADDR;
 use ahpf_sim::mcap::{LiveOptions, LiveSink, McapOptions, McapSink, McapSummary, RunInfo};
 use ahpf_sim::metrics::markdown_table;
+use ahpf_sim::plant::PlantLayout;
 use ahpf_sim::runner::SampleSink;
 use ahpf_sim::scenario::OffsetStart;
 use ahpf_sim::{Metrics, Preset, RunOptions, Sample, ScenarioId, Scheme, Simulation};
@@ -67,6 +68,13 @@ struct RunArgs {
     /// Physics substeps per 1 ms control period, 1 to 1000 (default: the plant's, 2).
     #[arg(long, value_name = "N", value_parser = parse_substeps)]
     substeps: Option<usize>,
+    /// rapier PGS iterations per substep, 1 to 100 (default: the plant's, 8).
+    #[arg(long, value_name = "N", value_parser = parse_iterations)]
+    solver_iterations: Option<usize>,
+    /// Joint layout of the rapier plant: `multibody` (layout C, the default) or `impulse`
+    /// (layout A, every joint an impulse joint).
+    #[arg(long, value_name = "LAYOUT", value_parser = parse_layout)]
+    layout: Option<PlantLayout>,
     /// Apply the trajectories' start offsets as a raw step at t = 0 (default: blended in
     /// over 1 s).
     #[arg(long)]
@@ -88,6 +96,20 @@ struct RunArgs {
     /// (default: until one subscribes; 0: do not wait).
     #[arg(long, value_name = "S", requires = "live", value_parser = parse_wait)]
     live_wait: Option<f64>,
+}
+
+fn parse_iterations(v: &str) -> Result<usize, String> {
+    let n: usize = v
+        .parse()
+        .map_err(|_| format!("`{v}` is not a positive integer"))?;
+    if n == 0 || n > 100 {
+        return Err(format!("{n} is out of range (1 to 100)"));
+    }
+    Ok(n)
+}
+
+fn parse_layout(v: &str) -> Result<PlantLayout, String> {
+    PlantLayout::from_name(v).ok_or_else(|| format!("`{v}` is not a layout (multibody, impulse)"))
 }
 
 fn parse_substeps(v: &str) -> Result<usize, String> {
@@ -180,6 +202,12 @@ fn run_one(
         .map_err(|e| e.to_string())?;
     if let Some(n) = args.substeps {
         opts.plant.substeps = n;
+    }
+    if let Some(n) = args.solver_iterations {
+        opts.plant.solver_iterations = n;
+    }
+    if let Some(layout) = args.layout {
+        opts.plant.layout = layout;
     }
     if args.raw_step {
         opts.scenario.offset_start = OffsetStart::Step;
@@ -401,11 +429,17 @@ mod tests {
             "run --all --duration -1",
             "run --all --duration 3601",
             "run --all --progress 0",
+            "run --all --layout hybrid",
+            "run --all --solver-iterations 0",
+            "run --all --solver-iterations 101",
         ] {
             assert!(parse(bad).is_err(), "accepted `{bad}`");
         }
         let help = parse("run --help").expect_err("help is not a run");
         assert_eq!(help.kind(), ErrorKind::DisplayHelp);
         assert!(parse("run --all --substeps 1000").is_ok());
+        assert!(parse("run --all --layout impulse").is_ok());
+        assert!(parse("run --all --layout multibody").is_ok());
+        assert!(parse("run --all --solver-iterations 100").is_ok());
     }
 }

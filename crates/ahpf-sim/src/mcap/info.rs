@@ -37,7 +37,7 @@ impl RunInfo {
     }
 
     /// From the options of a run: the control period `dt_s` (s), `substeps`,
-    /// `solver_iterations`, the retraction, and the controller, sensor and plant
+    /// `solver_iterations`, the joint layout `plant_layout`, the retraction, and the controller, sensor and plant
     /// configurations as JSON objects (`controller_config`: the core's `Config` through its
     /// `serde` feature; `sensors`, `plant_params`). Files written before these were
     /// serialised carry `Debug` strings there; they still read (`options` is any JSON).
@@ -46,6 +46,7 @@ impl RunInfo {
             "dt_s": opts.plant.dt_s,
             "substeps": opts.plant.substeps,
             "solver_iterations": opts.plant.solver_iterations,
+            "plant_layout": opts.plant.layout.name(),
             "retraction": opts.retraction,
             "controller_config": to_json(&opts.config),
             "sensors": to_json(&opts.sensors),

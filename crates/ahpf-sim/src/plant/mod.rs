@@ -2,17 +2,23 @@
 //! touches a known environment through a penalty contact (`ahpf-planar.md` §1), simulated with
 //! rapier2d-f64.
 //!
-//! # Layout (why "C")
-//! Arm 1 and the object form one reduced-coordinate multibody (fixed root at the base, three
-//! revolute links, the object welded to link 3 by a multibody *fixed* joint); arm 2 is a second
-//! multibody; a single impulse fixed joint between the object and arm 2's link 3 closes the
-//! loop. This is layout C of `simulator-rapier.md`: layout B (free object, two impulse grasps
-//! on multibody links) silently ignores the object's angular inertia in rapier 0.36.1, and
-//! layout A (all impulse joints) reports Gram–Schmidt-orthogonalised multipliers that are not
-//! the wrench. Here the only loop multiplier is a generic (multibody) joint, whose impulses are
-//! the true constraint impulses.
+//! # Layout (why "C" by default)
+//! [`PlantConfig::layout`] selects how the chain is built. The default,
+//! [`PlantLayout::MultibodyLoop`] (`multibody.rs`): arm 1 and the object form one
+//! reduced-coordinate multibody (fixed root at the base, three revolute links, the object
+//! welded to link 3 by a multibody *fixed* joint); arm 2 is a second multibody; a single
+//! impulse fixed joint between the object and arm 2's link 3 closes the loop. This is layout C
+//! of `simulator-rapier.md`: layout B (free object, two impulse grasps on multibody links)
+//! silently ignores the object's angular inertia in rapier 0.36.1. Here the only loop
+//! multiplier is a generic (multibody) joint, whose impulses are the true constraint impulses.
 //!
-//! # Wrist wrenches
+//! [`PlantLayout::ImpulseJoints`] (`impulse.rs`) is layout A: the same bodies as plain rigid
+//! bodies, six revolute and two fixed (grasp) impulse joints. Its joint multipliers are
+//! Gram–Schmidt-orthogonalised by rapier; `impulse.rs` redoes that orthogonalisation to turn
+//! them into the grasp wrenches (both arms), and reads joint angles and rates from relative
+//! body angles and angular velocities. The stepping section below applies to both.
+//!
+//! # Wrist wrenches (layout C)
 //! * Arm 2: the loop joint's last-substep impulse divided by the substep length and rotated
 //!   from the joint's frame 1 (on the object, body 1) to world; with body 1 = the object this
 //!   is the wrench on the object (sign checked by the static tests). It acts at the grasp-2
@@ -43,14 +49,35 @@ use rapier2d_f64::prelude::*;
 use crate::environment;
 pub use crate::environment::y0;
 
+mod impulse;
+mod multibody;
 mod params;
 mod state;
-pub use params::{DEFAULT_SUBSTEPS, PlantConfig, SystemParams};
+use impulse::ImpulseJoints;
+use multibody::MultibodyJoints;
+pub use params::{DEFAULT_SUBSTEPS, PlantConfig, PlantLayout, SystemParams};
 pub use state::{PlantState, SimError};
 
-struct ArmHandles {
-    links: [RigidBodyHandle; 3],
-    joints: [MultibodyJointHandle; 3],
+/// The joints of the chosen layout.
+enum Joints {
+    /// Layout C.
+    Multibody(MultibodyJoints),
+    /// Layout A (boxed: it carries the grasp rows of the current substep).
+    Impulse(Box<ImpulseJoints>),
+}
+
+/// The revolute joints of one arm as first inserted, before the grasps are added.
+enum ArmJoints {
+    Multibody([MultibodyJointHandle; 3]),
+    Impulse([ImpulseJointHandle; 3]),
+}
+
+/// What acted on the object during a substep besides the grasps: its velocity before the
+/// step and the penalty contact force.
+struct SubstepLoads {
+    v0: Vector,
+    w0: f64,
+    f_t: Vector,
 }
 
 /// The simulated plant. Deterministic: the same config and torque sequence give bit-identical
@@ -58,14 +85,12 @@ struct ArmHandles {
 pub struct Plant {
     cfg: PlantConfig,
     world: PhysicsWorld,
-    arms: [ArmHandles; 2],
+    /// Arm `a`'s links, link 1 first.
+    links: [[RigidBodyHandle; 3]; 2],
     object: RigidBodyHandle,
-    loop_joint: ImpulseJointHandle,
-    /// Object-frame offset of the weld on arm 1's link 3 (grasp 1 in the object frame) and the
-    /// weld angle; grasp 2 anchor as built.
+    joints: Joints,
+    /// Grasp 1 and grasp 2 in the object frame as built.
     grasp_local: [[f64; 2]; 2],
-    /// φ₁₃(0): object angle = φ₁₃ − this.
-    weld_angle1: f64,
     steps: u64,
     f_e: [[f64; 3]; 2],
     contact_force: [f64; 2],
@@ -79,199 +104,168 @@ fn cross(a: Vector, b: Vector) -> f64 {
     a.x * b.y - a.y * b.x
 }
 
+/// Rejects out-of-range solver settings and parameters (see [`Plant::new`]).
+fn validate(cfg: &PlantConfig) -> Result<(), SimError> {
+    cfg.params.validate()?;
+    environment::validate(&cfg.environment)?;
+    if !(cfg.dt_s.is_finite() && cfg.dt_s > 0.0 && cfg.dt_s <= 0.1) {
+        return Err(SimError::InvalidConfig(format!(
+            "dt_s must be in (0, 0.1] s, got {}",
+            cfg.dt_s
+        )));
+    }
+    if cfg.substeps == 0 || cfg.substeps > 1000 {
+        return Err(SimError::InvalidConfig(format!(
+            "substeps must be in [1, 1000], got {}",
+            cfg.substeps
+        )));
+    }
+    if cfg.solver_iterations == 0 || cfg.solver_iterations > 100 {
+        return Err(SimError::InvalidConfig(format!(
+            "solver_iterations must be in [1, 100], got {}",
+            cfg.solver_iterations
+        )));
+    }
+    if cfg.stabilization_iterations > 100 {
+        return Err(SimError::InvalidConfig(format!(
+            "stabilization_iterations must be in [0, 100], got {}",
+            cfg.stabilization_iterations
+        )));
+    }
+    Ok(())
+}
+
+/// An empty world with gravity and the solver settings of `cfg`.
+fn new_world(cfg: &PlantConfig) -> PhysicsWorld {
+    let mut world = PhysicsWorld::new();
+    world.gravity = Vector::new(0.0, -cfg.params.gravity_mps2);
+    let ip = &mut world.integration_parameters;
+    ip.dt = cfg.dt_s / cfg.substeps as f64;
+    ip.num_solver_iterations = 1;
+    ip.num_internal_pgs_iterations = cfg.solver_iterations;
+    ip.num_internal_stabilization_iterations = cfg.stabilization_iterations;
+    ip.warmstart_joints = cfg.warmstart_joints;
+    ip.max_ccd_substeps = 0;
+    ip.normalized_max_linear_velocity = f64::MAX;
+    world
+}
+
+/// A dynamic body at `pose` with mass properties given directly (no collider), never
+/// sleeping, no CCD.
+fn dynamic_body(pose: Pose, local_com: Vector, mass: f64, inertia: f64) -> RigidBodyBuilder {
+    RigidBodyBuilder::dynamic()
+        .pose(pose)
+        .additional_mass_properties(MassProperties::new(local_com, mass, inertia))
+        .can_sleep(false)
+        .ccd_enabled(false)
+}
+
+/// Arm `arm`'s fixed base and three links at `q0`, each link joined to its parent by a
+/// revolute joint of the chosen layout.
+fn build_arm(
+    world: &mut PhysicsWorld,
+    p: &SystemParams,
+    arm: usize,
+    layout: PlantLayout,
+) -> Result<([RigidBodyHandle; 3], ArmJoints), SimError> {
+    let l = p.link_lengths_m;
+    let q = [
+        p.q0_rad[3 * arm],
+        p.q0_rad[3 * arm + 1],
+        p.q0_rad[3 * arm + 2],
+    ];
+    let phi = p.link_angles(arm, &q);
+    let base = v2(p.base_pos_m[arm]);
+    let ground = world.bodies.insert(
+        RigidBodyBuilder::fixed()
+            .pose(Pose::new(base, p.base_angle_rad[arm]))
+            .can_sleep(false),
+    );
+    let mut parent = ground;
+    let mut joint_pos = base;
+    let mut links = [ground; 3];
+    let mut mb = [MultibodyJointHandle::invalid(); 3];
+    let mut imp = [ImpulseJointHandle::invalid(); 3];
+    for j in 0..3 {
+        let body = world.bodies.insert(dynamic_body(
+            Pose::new(joint_pos, phi[j]),
+            Vector::new(p.link_com_m[j], 0.0),
+            p.link_masses_kg[j],
+            p.link_inertias_kgm2[j],
+        ));
+        let anchor1 = if j == 0 {
+            Vector::ZERO
+        } else {
+            Vector::new(l[j - 1], 0.0)
+        };
+        match layout {
+            PlantLayout::MultibodyLoop => {
+                mb[j] = multibody::insert_revolute(world, parent, body, anchor1)?;
+            }
+            PlantLayout::ImpulseJoints => {
+                imp[j] = impulse::insert_revolute(world, parent, body, anchor1);
+            }
+        }
+        links[j] = body;
+        parent = body;
+        joint_pos += Vector::new(l[j] * phi[j].cos(), l[j] * phi[j].sin());
+    }
+    let joints = match layout {
+        PlantLayout::MultibodyLoop => ArmJoints::Multibody(mb),
+        PlantLayout::ImpulseJoints => ArmJoints::Impulse(imp),
+    };
+    Ok((links, joints))
+}
+
 impl Plant {
-    /// Builds the plant at the initial pose `params.q0_rad`, at rest.
+    /// Builds the plant at the initial pose `params.q0_rad`, at rest, in the layout
+    /// `cfg.layout`.
     ///
     /// # Errors
     /// [`SimError::InvalidConfig`] for a non-finite or out-of-range parameter, a non-unit flat
     /// normal, `dt_s ∉ (0, 0.1]`, `substeps ∉ [1, 1000]`, `solver_iterations ∉ [1, 100]`,
     /// `stabilization_iterations > 100`, or a grasp 2 inconsistent with the initial kinematics.
     pub fn new(cfg: PlantConfig) -> Result<Plant, SimError> {
-        cfg.params.validate()?;
-        environment::validate(&cfg.environment)?;
-        if !(cfg.dt_s.is_finite() && cfg.dt_s > 0.0 && cfg.dt_s <= 0.1) {
-            return Err(SimError::InvalidConfig(format!(
-                "dt_s must be in (0, 0.1] s, got {}",
-                cfg.dt_s
-            )));
-        }
-        if cfg.substeps == 0 || cfg.substeps > 1000 {
-            return Err(SimError::InvalidConfig(format!(
-                "substeps must be in [1, 1000], got {}",
-                cfg.substeps
-            )));
-        }
-        if cfg.solver_iterations == 0 || cfg.solver_iterations > 100 {
-            return Err(SimError::InvalidConfig(format!(
-                "solver_iterations must be in [1, 100], got {}",
-                cfg.solver_iterations
-            )));
-        }
-        if cfg.stabilization_iterations > 100 {
-            return Err(SimError::InvalidConfig(format!(
-                "stabilization_iterations must be in [0, 100], got {}",
-                cfg.stabilization_iterations
-            )));
-        }
+        validate(&cfg)?;
         let p = &cfg.params;
-        let mut world = PhysicsWorld::new();
-        world.gravity = Vector::new(0.0, -p.gravity_mps2);
-        let ip = &mut world.integration_parameters;
-        ip.dt = cfg.dt_s / cfg.substeps as f64;
-        ip.num_solver_iterations = 1;
-        ip.num_internal_pgs_iterations = cfg.solver_iterations;
-        ip.num_internal_stabilization_iterations = cfg.stabilization_iterations;
-        ip.warmstart_joints = cfg.warmstart_joints;
-        ip.max_ccd_substeps = 0;
-        ip.normalized_max_linear_velocity = f64::MAX;
-
-        let l = p.link_lengths_m;
-        let mut arm_handles = Vec::with_capacity(2);
-        for arm in 0..2 {
-            let q = [
-                p.q0_rad[3 * arm],
-                p.q0_rad[3 * arm + 1],
-                p.q0_rad[3 * arm + 2],
-            ];
-            let phi = p.link_angles(arm, &q);
-            let base = v2(p.base_pos_m[arm]);
-            let ground = world.bodies.insert(
-                RigidBodyBuilder::fixed()
-                    .pose(Pose::new(base, p.base_angle_rad[arm]))
-                    .can_sleep(false),
-            );
-            let mut parent = ground;
-            let mut joint_pos = base;
-            let mut links = [ground; 3];
-            let mut joints = Vec::with_capacity(3);
-            for j in 0..3 {
-                let body = world.bodies.insert(
-                    RigidBodyBuilder::dynamic()
-                        .pose(Pose::new(joint_pos, phi[j]))
-                        .additional_mass_properties(MassProperties::new(
-                            Vector::new(p.link_com_m[j], 0.0),
-                            p.link_masses_kg[j],
-                            p.link_inertias_kgm2[j],
-                        ))
-                        .can_sleep(false)
-                        .ccd_enabled(false),
-                );
-                let anchor1 = if j == 0 {
-                    Vector::ZERO
-                } else {
-                    Vector::new(l[j - 1], 0.0)
-                };
-                let joint = RevoluteJointBuilder::new()
-                    .local_anchor1(anchor1)
-                    .local_anchor2(Vector::ZERO)
-                    .contacts_enabled(false);
-                let h = world
-                    .multibody_joints
-                    .insert(parent, body, joint, true)
-                    .ok_or_else(|| SimError::Internal("multibody revolute insert".into()))?;
-                joints.push(h);
-                links[j] = body;
-                parent = body;
-                joint_pos += Vector::new(l[j] * phi[j].cos(), l[j] * phi[j].sin());
-            }
-            arm_handles.push(ArmHandles {
-                links,
-                joints: [joints[0], joints[1], joints[2]],
-            });
-        }
-        let arms: [ArmHandles; 2] = match <[ArmHandles; 2]>::try_from(arm_handles) {
-            Ok(a) => a,
-            Err(_) => return Err(SimError::Internal("arm handles".into())),
-        };
+        let mut world = new_world(&cfg);
+        let (links1, joints1) = build_arm(&mut world, p, 0, cfg.layout)?;
+        let (links2, joints2) = build_arm(&mut world, p, 1, cfg.layout)?;
+        let links = [links1, links2];
 
         // The object: body frame at its COM, angle 0 at t = 0.
         let com0 = p.initial_object_com();
-        let object = world.bodies.insert(
-            RigidBodyBuilder::dynamic()
-                .pose(Pose::new(v2(com0), 0.0))
-                .additional_mass_properties(MassProperties::new(
-                    Vector::ZERO,
-                    p.object_mass_kg,
-                    p.object_inertia_kgm2,
-                ))
-                .can_sleep(false)
-                .ccd_enabled(false),
-        );
-        let q1 = [p.q0_rad[0], p.q0_rad[1], p.q0_rad[2]];
-        let q2 = [p.q0_rad[3], p.q0_rad[4], p.q0_rad[5]];
-        let e1 = p.arm_fk(0, &q1);
-        let e2 = p.arm_fk(1, &q2);
-        let weld1 = FixedJointBuilder::new()
-            .local_frame1(Pose::new(Vector::new(l[2], 0.0), 0.0))
-            .local_frame2(Pose::new(v2(p.grasp_m[0]), e1[2]))
-            .contacts_enabled(false);
-        world
-            .multibody_joints
-            .insert(arms[0].links[2], object, weld1, true)
-            .ok_or_else(|| SimError::Internal("multibody weld insert".into()))?;
+        let object = world.bodies.insert(dynamic_body(
+            Pose::new(v2(com0), 0.0),
+            Vector::ZERO,
+            p.object_mass_kg,
+            p.object_inertia_kgm2,
+        ));
         // Grasp 2 where arm 2's end-effector actually is at q0 (object angle is 0 there).
+        let q2 = [p.q0_rad[3], p.q0_rad[4], p.q0_rad[5]];
+        let e2 = p.arm_fk(1, &q2);
         let r2 = [e2[0] - com0[0], e2[1] - com0[1]];
-        let weld2 = FixedJointBuilder::new()
-            .local_frame1(Pose::new(v2(r2), e2[2]))
-            .local_frame2(Pose::new(Vector::new(l[2], 0.0), 0.0))
-            .contacts_enabled(false);
-        let loop_joint = world
-            .impulse_joints
-            .insert(object, arms[1].links[2], weld2, true);
-
-        // Joint coordinates, zero damping.
-        for arm in &arms {
-            let (mb, _) = world
-                .multibody_joints
-                .get_mut(arm.joints[0])
-                .ok_or_else(|| SimError::Internal("multibody lookup".into()))?;
-            mb.forward_kinematics(&world.bodies, true);
-            mb.damping_mut().fill(0.0);
-        }
-        for (a, arm) in arms.iter().enumerate() {
-            let mut ids = [0usize; 3];
-            for (j, h) in arm.joints.iter().enumerate() {
-                let (mb, link_id) = world
-                    .multibody_joints
-                    .get(*h)
-                    .ok_or_else(|| SimError::Internal("multibody lookup".into()))?;
-                ids[j] = mb
-                    .link(link_id)
-                    .ok_or_else(|| SimError::Internal("multibody link".into()))?
-                    .assembly_id();
-            }
-            let (mb, _) = world
-                .multibody_joints
-                .get_mut(arm.joints[0])
-                .ok_or_else(|| SimError::Internal("multibody lookup".into()))?;
-            if mb.ndofs() != 3 {
-                return Err(SimError::Internal(format!(
-                    "arm {a} multibody has {} dofs, expected 3",
-                    mb.ndofs()
-                )));
-            }
-            let mut disp = vec![0.0; mb.ndofs()];
-            for j in 0..3 {
-                disp[ids[j]] = p.q0_rad[3 * a + j];
-            }
-            mb.apply_displacements(&disp);
-            mb.forward_kinematics(&world.bodies, true);
-            mb.update_rigid_bodies(&mut world.bodies, true);
-        }
-
-        let plant = Plant {
-            grasp_local: [p.grasp_m[0], r2],
-            weld_angle1: e1[2],
+        let grasp_local = [p.grasp_m[0], r2];
+        let joints = match (joints1, joints2) {
+            (ArmJoints::Multibody(a), ArmJoints::Multibody(b)) => Joints::Multibody(
+                MultibodyJoints::build(&mut world, p, &links, [a, b], object, r2)?,
+            ),
+            (ArmJoints::Impulse(a), ArmJoints::Impulse(b)) => Joints::Impulse(Box::new(
+                ImpulseJoints::build(&mut world, p, &links, [a, b], object, grasp_local),
+            )),
+            _ => return Err(SimError::Internal("mixed joint layouts".into())),
+        };
+        Ok(Plant {
+            grasp_local,
             cfg,
             world,
-            arms,
+            links,
             object,
-            loop_joint,
+            joints,
             steps: 0,
             f_e: [[0.0; 3]; 2],
             contact_force: [0.0; 2],
-        };
-        Ok(plant)
+        })
     }
 
     /// The configuration the plant was built with.
@@ -306,65 +300,26 @@ impl Plant {
         if let Some(i) = tau.iter().position(|t| !t.is_finite()) {
             return Err(SimError::NonFiniteInput(format!("tau[{i}] = {}", tau[i])));
         }
-        let h = self.world.integration_parameters.dt;
-        let p = &self.cfg.params;
-        let (m_o, i_o) = (p.object_mass_kg, p.object_inertia_kgm2);
-        let g = Vector::new(0.0, -p.gravity_mps2);
-        let k_t = p.contact_stiffness_n_per_m;
-        let tip_local = v2(p.tip_m);
         for _ in 0..self.cfg.substeps {
-            // Forces for this substep.
-            for arm in 0..2 {
-                for j in 0..3 {
-                    let rb = &mut self.world.bodies[self.arms[arm].links[j]];
-                    rb.reset_forces(false);
-                    rb.reset_torques(false);
-                }
-                for j in 0..3 {
-                    let t = tau[3 * arm + j];
-                    self.world.bodies[self.arms[arm].links[j]].add_torque(t, false);
-                    if j > 0 {
-                        self.world.bodies[self.arms[arm].links[j - 1]].add_torque(-t, false);
-                    }
-                }
+            self.apply_joint_torques(tau);
+            let loads = self.apply_contact_force();
+            if let Joints::Impulse(j) = &mut self.joints {
+                j.before_substep(&self.world)?;
             }
-            let obj = &mut self.world.bodies[self.object];
-            obj.reset_forces(false);
-            obj.reset_torques(false);
-            let tip = obj.position().transform_point(tip_local);
-            let (d, n) = environment::penetration(&self.cfg.environment, [tip.x, tip.y]);
-            let lam = if d > 0.0 { k_t * d } else { 0.0 };
-            let f_t = Vector::new(lam * n[0], lam * n[1]);
-            if lam > 0.0 {
-                obj.add_force_at_point(f_t, tip, false);
-            }
-            let v0 = obj.linvel();
-            let w0 = obj.angvel();
 
             self.world.step();
 
-            // Wrist wrenches over this substep.
-            let obj = &self.world.bodies[self.object];
-            let com = obj.center_of_mass();
-            let a = (obj.linvel() - v0) / h;
-            let alpha = (obj.angvel() - w0) / h;
-            let joint = self
-                .world
-                .impulse_joints
-                .get(self.loop_joint)
-                .ok_or_else(|| SimError::Internal("loop joint lookup".into()))?;
-            let frame1 = *obj.position() * joint.data.local_frame1;
-            let imp = joint.impulses;
-            let f2 = (frame1.rotation * Vector::new(imp.x, imp.y)) / h;
-            let t2 = imp.z / h;
-            let p2 = frame1.translation;
-            let p1 = obj.position().transform_point(v2(self.grasp_local[0]));
-            let pt = obj.position().transform_point(tip_local);
-            let f1 = m_o * (a - g) - f2 - f_t;
-            let t1 =
-                i_o * alpha - t2 - cross(p1 - com, f1) - cross(p2 - com, f2) - cross(pt - com, f_t);
-            self.f_e = [[f1.x, f1.y, t1], [f2.x, f2.y, t2]];
-            self.contact_force = [f_t.x, f_t.y];
+            let p = &self.cfg.params;
+            self.f_e = match &mut self.joints {
+                Joints::Multibody(j) => {
+                    j.wrenches(&self.world, p, self.object, &loads, self.grasp_local[0])?
+                }
+                Joints::Impulse(j) => {
+                    j.after_substep(&self.world, p.base_angle_rad, &self.links, self.object);
+                    j.wrenches(&self.world)?
+                }
+            };
+            self.contact_force = [loads.f_t.x, loads.f_t.y];
         }
         self.steps += 1;
         let s = self.state();
@@ -388,35 +343,63 @@ impl Plant {
         Ok(())
     }
 
+    /// Replaces the links' user torques by the joint torques `tau`: `+τ` on each joint's
+    /// child link, `−τ` on its parent link (the fixed base takes no force).
+    fn apply_joint_torques(&mut self, tau: &[f64; 6]) {
+        for (arm, links) in self.links.iter().enumerate() {
+            for h in links {
+                let rb = &mut self.world.bodies[*h];
+                rb.reset_forces(false);
+                rb.reset_torques(false);
+            }
+            for j in 0..3 {
+                let t = tau[3 * arm + j];
+                self.world.bodies[links[j]].add_torque(t, false);
+                if j > 0 {
+                    self.world.bodies[links[j - 1]].add_torque(-t, false);
+                }
+            }
+        }
+    }
+
+    /// Replaces the object's user force by the penalty contact force at the tip, evaluated
+    /// from the current pose; returns it with the object's velocity before the step.
+    fn apply_contact_force(&mut self) -> SubstepLoads {
+        let p = &self.cfg.params;
+        let obj = &mut self.world.bodies[self.object];
+        obj.reset_forces(false);
+        obj.reset_torques(false);
+        let tip = obj.position().transform_point(v2(p.tip_m));
+        let (d, n) = environment::penetration(&self.cfg.environment, [tip.x, tip.y]);
+        let lam = if d > 0.0 {
+            p.contact_stiffness_n_per_m * d
+        } else {
+            0.0
+        };
+        let f_t = Vector::new(lam * n[0], lam * n[1]);
+        if lam > 0.0 {
+            obj.add_force_at_point(f_t, tip, false);
+        }
+        SubstepLoads {
+            v0: obj.linvel(),
+            w0: obj.angvel(),
+            f_t,
+        }
+    }
+
     /// Exact (noise-free) state after the last step.
     pub fn state(&self) -> PlantState {
         let p = &self.cfg.params;
         let b = &self.world.bodies;
-        let mut q = [0.0; 6];
-        let mut qd = [0.0; 6];
-        for arm in 0..2 {
-            for j in 0..3 {
-                if let Some((mb, link_id)) =
-                    self.world.multibody_joints.get(self.arms[arm].joints[j])
-                    && let Some(link) = mb.link(link_id)
-                {
-                    q[3 * arm + j] = link.joint().coords()[2];
-                    qd[3 * arm + j] = mb
-                        .generalized_velocity()
-                        .get(link.assembly_id())
-                        .copied()
-                        .unwrap_or(f64::NAN);
-                } else {
-                    q[3 * arm + j] = f64::NAN;
-                    qd[3 * arm + j] = f64::NAN;
-                }
-            }
-        }
+        let (q, qd) = match &self.joints {
+            Joints::Multibody(j) => j.joints(&self.world),
+            Joints::Impulse(j) => j.joints(&self.world, &self.links),
+        };
         let lee = Vector::new(p.link_lengths_m[2], 0.0);
         let mut x_e = [[0.0; 3]; 2];
         let mut xd_e = [[0.0; 3]; 2];
         for arm in 0..2 {
-            let rb = &b[self.arms[arm].links[2]];
+            let rb = &b[self.links[arm][2]];
             let pe = rb.position().transform_point(lee);
             let ve = rb.velocity_at_point(pe);
             let th = p.base_angle_rad[arm] + q[3 * arm] + q[3 * arm + 1] + q[3 * arm + 2];
@@ -424,21 +407,14 @@ impl Plant {
             xd_e[arm] = [ve.x, ve.y, rb.angvel()];
         }
         let obj = &b[self.object];
-        let theta_o = x_e[0][2] - self.weld_angle1;
+        let (theta_o, (viol_m, viol_rad)) = match &self.joints {
+            Joints::Multibody(j) => (j.object_angle(x_e[0][2]), j.violation(&self.world)),
+            Joints::Impulse(j) => (j.object_angle(), j.violation(&self.world)),
+        };
         let tip = obj.position().transform_point(v2(p.tip_m));
         let vt = obj.velocity_at_point(tip);
         let com = obj.center_of_mass();
         let (d, _) = environment::penetration(&self.cfg.environment, [tip.x, tip.y]);
-        let (viol_m, viol_rad) = match self.world.impulse_joints.get(self.loop_joint) {
-            Some(j) => {
-                let f1 = *obj.position() * j.data.local_frame1;
-                let f2 = *b[self.arms[1].links[2]].position() * j.data.local_frame2;
-                let dp = f2.translation - f1.translation;
-                let da = (f1.rotation.inverse() * f2.rotation).angle();
-                (dp.length(), da.abs())
-            }
-            None => (f64::NAN, f64::NAN),
-        };
         PlantState {
             t_s: self.time_s(),
             q,

@@ -177,6 +177,39 @@ impl SystemParams {
 /// for the accuracy and cost of each setting).
 pub const DEFAULT_SUBSTEPS: usize = 2;
 
+/// How the closed chain is built from rapier joints (`simulator-rapier.md`, "Joint layouts").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PlantLayout {
+    /// Layout C (default): arm 1 and the object one reduced-coordinate multibody, arm 2 a
+    /// second one, a single impulse fixed joint closing the loop.
+    #[default]
+    MultibodyLoop,
+    /// Layout A: every body a plain rigid body, every joint an impulse joint (six revolute
+    /// joints, two fixed grasps on the object). The grasp wrenches are read from the grasp
+    /// joints' Gram–Schmidt-orthogonalised multipliers by redoing rapier's orthogonalisation
+    /// (`plant/impulse.rs`).
+    ImpulseJoints,
+}
+
+impl PlantLayout {
+    /// The command-line name: `multibody` (C) or `impulse` (A).
+    pub fn name(self) -> &'static str {
+        match self {
+            PlantLayout::MultibodyLoop => "multibody",
+            PlantLayout::ImpulseJoints => "impulse",
+        }
+    }
+
+    /// The layout named `s` (see [`PlantLayout::name`]; `c` and `a` are accepted too).
+    pub fn from_name(s: &str) -> Option<PlantLayout> {
+        match s.to_ascii_lowercase().as_str() {
+            "multibody" | "c" => Some(PlantLayout::MultibodyLoop),
+            "impulse" | "a" => Some(PlantLayout::ImpulseJoints),
+            _ => None,
+        }
+    }
+}
+
 /// Plant configuration.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PlantConfig {
@@ -219,6 +252,8 @@ pub struct PlantConfig {
     /// (`warmstart_joints`, default `false` as in rapier; multibody joints are never
     /// warm-started). Measured at 1 substep: no change at 2 or 8 iterations.
     pub warmstart_joints: bool,
+    /// The joint layout (default [`PlantLayout::MultibodyLoop`], layout C).
+    pub layout: PlantLayout,
 }
 
 impl Default for PlantConfig {
@@ -231,6 +266,7 @@ impl Default for PlantConfig {
             solver_iterations: 8,
             stabilization_iterations: 1,
             warmstart_joints: false,
+            layout: PlantLayout::MultibodyLoop,
         }
     }
 }

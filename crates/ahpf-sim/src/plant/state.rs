@@ -59,9 +59,11 @@ pub struct PlantState {
     pub contact_force: [f64; 2],
     /// Tip penetration `d` at the end of the step, m (≤ 0 outside; −∞ without environment).
     pub penetration_m: f64,
-    /// Closed-chain position mismatch at the loop-closing joint (grasp 2), m.
+    /// Closed-chain position mismatch at the loop-closing joint (grasp 2), m; in layout A
+    /// (every joint an impulse joint) the largest over all eight joints.
     pub chain_violation_m: f64,
-    /// Closed-chain angle mismatch at the loop-closing joint, rad.
+    /// Closed-chain angle mismatch at the loop-closing joint, rad; in layout A the larger of
+    /// the two grasps'.
     pub chain_violation_rad: f64,
 }
 
