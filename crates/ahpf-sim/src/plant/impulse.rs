@@ -173,25 +173,29 @@ impl ImpulseJoints {
         self.object_angle
     }
 
-    /// The largest position and angle mismatch over all eight joints (the revolute joints'
-    /// angles are free, so only their positions count), m and rad.
+    /// The largest position mismatch over all eight joints and the larger angle mismatch of
+    /// the two grasps (the revolute joints' angles are free), m and rad.
     pub(super) fn violation(&self, world: &PhysicsWorld) -> (f64, f64) {
         let (mut m, mut rad) = (0.0f64, 0.0f64);
-        for (k, h) in self
-            .revolute
-            .iter()
-            .flatten()
-            .chain(&self.grasps)
-            .enumerate()
-        {
+        for h in self.revolute.iter().flatten() {
+            let Some(j) = world.impulse_joints.get(*h) else {
+                return (f64::NAN, f64::NAN);
+            };
+            let a1 = world.bodies[j.body1()]
+                .position()
+                .transform_point(j.data.local_frame1.translation);
+            let a2 = world.bodies[j.body2()]
+                .position()
+                .transform_point(j.data.local_frame2.translation);
+            m = m.max((a2 - a1).length());
+        }
+        for h in &self.grasps {
             let Some(j) = world.impulse_joints.get(*h) else {
                 return (f64::NAN, f64::NAN);
             };
             let (dm, da) = frame_mismatch(world, j);
             m = m.max(dm);
-            if k >= 6 {
-                rad = rad.max(da);
-            }
+            rad = rad.max(da);
         }
         (m, rad)
     }
