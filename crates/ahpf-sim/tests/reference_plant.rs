@@ -583,13 +583,24 @@ mod vs_rapier {
     use ahpf_sim::plant::{Plant, PlantConfig, PlantLayout, SystemParams};
     use nalgebra::Vector2;
 
+    /// The default plant configuration, in the joint layout named by the environment variable
+    /// `AHPF_PLANT_LAYOUT` (`multibody` or `impulse`) if it is set.
+    fn base_config() -> PlantConfig {
+        let mut cfg = PlantConfig::default();
+        if let Ok(name) = std::env::var("AHPF_PLANT_LAYOUT") {
+            cfg.layout = PlantLayout::from_name(&name)
+                .unwrap_or_else(|| panic!("AHPF_PLANT_LAYOUT: unknown layout `{name}`"));
+        }
+        cfg
+    }
+
     /// The rapier plant with `substeps` and otherwise the default solver settings.
     fn rapier(env: Env, substeps: usize) -> Plant {
         rapier_with(
             env,
             PlantConfig {
                 substeps,
-                ..PlantConfig::default()
+                ..base_config()
             },
         )
     }
@@ -625,7 +636,7 @@ mod vs_rapier {
             duration,
             PlantConfig {
                 substeps,
-                ..PlantConfig::default()
+                ..base_config()
             },
         )
     }
@@ -780,7 +791,7 @@ mod vs_rapier {
             Scenario::FreeFast,
         ] {
             let (reference, _) = run_reference(scenario, 2.0, DEFAULT_SUBSTEP_S);
-            let (rapier, chain) = run_rapier_with(scenario, 2.0, PlantConfig::default());
+            let (rapier, chain) = run_rapier_with(scenario, 2.0, base_config());
             let c = compare_samples(&reference, &rapier);
             let rms_max = c.rms_df.iter().copied().fold(0.0, f64::max);
             println!(
