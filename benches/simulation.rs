@@ -3,7 +3,9 @@
 //! a whole S2 run of the default law (its 10 s tare maneuver, then the 10 s task: 20 000
 //! periods, trace and metrics included), both with the plant's default solver setting; `sim_step/S2_4x8` is the step at the pre-issue-11
 //! default (4 substeps × 8 iterations), for the ratio in one run; `scenario/S2_ahpf_paper`, the
-//! paper law without the default law's tare maneuver (10 s simulated, as the landed bench).
+//! paper law without the default law's tare maneuver (10 s simulated, as the landed bench), and
+//! `scenario/S2_ahpf_paper_impulse_1x8` / `sim_step/S2_impulse_1x8`, the same on layout A
+//! (`PlantLayout::ImpulseJoints`) at 1 substep × 8 iterations (`crates/ahpf-sim/SPEED.md`).
 //!
 //! Full run (report these numbers, never assert them):
 //! `cargo bench --bench simulation -- --warm-up-time 1 --measurement-time 3`.
@@ -12,6 +14,7 @@
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
+use ahpf::sim::plant::PlantLayout;
 use ahpf::sim::{Preset, RunOptions, ScenarioId, Scheme, Simulation, run_scenario};
 use criterion::{Criterion, criterion_group, criterion_main};
 
@@ -20,14 +23,16 @@ use criterion::{Criterion, criterion_group, criterion_main};
 const FROM_STEP: usize = 2000;
 const TO_STEP: usize = 10_000;
 
-/// The plant's solver setting: `None` for the default, `Some((substeps, iterations))` otherwise.
-type Setting = Option<(usize, usize)>;
+/// The plant's solver setting: `None` for the default, `Some((substeps, iterations, layout))`
+/// otherwise.
+type Setting = Option<(usize, usize, PlantLayout)>;
 
 fn s2_at(step: usize, setting: Setting) -> Simulation {
     let mut opts = RunOptions::new(ScenarioId::S2, Scheme::Ahpf).expect("S2 options");
-    if let Some((substeps, iterations)) = setting {
+    if let Some((substeps, iterations, layout)) = setting {
         opts.plant.substeps = substeps;
         opts.plant.solver_iterations = iterations;
+        opts.plant.layout = layout;
     }
     let mut sim = Simulation::new(opts).expect("S2 simulation builds");
     // The bench steps by hand, far past the scenario's samples: keep no trace.
@@ -44,11 +49,13 @@ fn sim_step(c: &mut Criterion) {
     let mut g = c.benchmark_group("sim_step");
     // `S2`: the default solver setting (2 substeps × 8 iterations); `S2_1x8`: the fastest
     // setting that keeps issue 3's plant tolerances; `S2_4x8`: the default before issue 11
-    // (`crates/ahpf-sim/SPEED.md`).
+    // (`crates/ahpf-sim/SPEED.md`); `S2_impulse_1x8`: layout A at 1 × 8.
+    let c = PlantLayout::MultibodyLoop;
     for (id, setting) in [
         ("S2", None),
-        ("S2_1x8", Some((1, 8))),
-        ("S2_4x8", Some((4, 8))),
+        ("S2_1x8", Some((1, 8, c))),
+        ("S2_4x8", Some((4, 8, c))),
+        ("S2_impulse_1x8", Some((1, 8, PlantLayout::ImpulseJoints))),
     ] {
         bench_steps(&mut g, id, setting);
     }
@@ -116,6 +123,21 @@ fn scenario(c: &mut Criterion) {
             let o = RunOptions::new(ScenarioId::S2, Scheme::Ahpf)
                 .and_then(|o| o.with_gains(Preset::Paper))
                 .expect("S2 options");
+            let r = Simulation::new(o)
+                .and_then(|s| s.run(None))
+                .expect("S2 runs");
+            assert!(r.fault.is_none(), "S2 with AHPF faulted: {:?}", r.fault);
+            r.metrics
+        })
+    });
+    // The same on layout A at 1 substep × 8 iterations.
+    g.bench_function("S2_ahpf_paper_impulse_1x8", |b| {
+        b.iter(|| {
+            let mut o = RunOptions::new(ScenarioId::S2, Scheme::Ahpf)
+                .and_then(|o| o.with_gains(Preset::Paper))
+                .expect("S2 options");
+            o.plant.substeps = 1;
+            o.plant.layout = PlantLayout::ImpulseJoints;
             let r = Simulation::new(o)
                 .and_then(|s| s.run(None))
                 .expect("S2 runs");

@@ -69,11 +69,10 @@ struct RunArgs {
     #[arg(long, value_name = "N", value_parser = parse_substeps)]
     substeps: Option<usize>,
     /// rapier PGS iterations per substep, 1 to 100 (default: the plant's, 8).
-    #[arg(long, value_name = "N", value_parser = parse_iterations)]
-    solver_iterations: Option<usize>,
-    /// Joint layout of the rapier plant: `multibody` (layout C, the default) or `impulse`
-    /// (layout A, every joint an impulse joint).
-    #[arg(long, value_name = "LAYOUT", value_parser = parse_layout)]
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=100))]
+    solver_iterations: Option<u16>,
+    /// Joint layout of the rapier plant (default: multibody, layout C).
+    #[arg(long, value_enum)]
     layout: Option<PlantLayout>,
     /// Apply the trajectories' start offsets as a raw step at t = 0 (default: blended in
     /// over 1 s).
@@ -96,20 +95,6 @@ struct RunArgs {
     /// (default: until one subscribes; 0: do not wait).
     #[arg(long, value_name = "S", requires = "live", value_parser = parse_wait)]
     live_wait: Option<f64>,
-}
-
-fn parse_iterations(v: &str) -> Result<usize, String> {
-    let n: usize = v
-        .parse()
-        .map_err(|_| format!("`{v}` is not a positive integer"))?;
-    if n == 0 || n > 100 {
-        return Err(format!("{n} is out of range (1 to 100)"));
-    }
-    Ok(n)
-}
-
-fn parse_layout(v: &str) -> Result<PlantLayout, String> {
-    PlantLayout::from_name(v).ok_or_else(|| format!("`{v}` is not a layout (multibody, impulse)"))
 }
 
 fn parse_substeps(v: &str) -> Result<usize, String> {
@@ -204,7 +189,7 @@ fn run_one(
         opts.plant.substeps = n;
     }
     if let Some(n) = args.solver_iterations {
-        opts.plant.solver_iterations = n;
+        opts.plant.solver_iterations = usize::from(n);
     }
     if let Some(layout) = args.layout {
         opts.plant.layout = layout;

@@ -179,15 +179,18 @@ pub const DEFAULT_SUBSTEPS: usize = 2;
 
 /// How the closed chain is built from rapier joints (`simulator-rapier.md`, "Joint layouts").
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum PlantLayout {
     /// Layout C (default): arm 1 and the object one reduced-coordinate multibody, arm 2 a
     /// second one, a single impulse fixed joint closing the loop.
     #[default]
+    #[cfg_attr(feature = "cli", value(name = "multibody", alias = "c"))]
     MultibodyLoop,
     /// Layout A: every body a plain rigid body, every joint an impulse joint (six revolute
     /// joints, two fixed grasps on the object). The grasp wrenches are read from the grasp
     /// joints' Gram–Schmidt-orthogonalised multipliers by redoing rapier's orthogonalisation
     /// (`plant/impulse.rs`).
+    #[cfg_attr(feature = "cli", value(name = "impulse", alias = "a"))]
     ImpulseJoints,
 }
 
@@ -228,11 +231,12 @@ pub struct PlantConfig {
     /// RMS at 1 / 2 / 4 / 8 substeps, against the bars 1e-3 rad and 0.1 (issue 3), for 90k /
     /// 161k / 303k / 586k instructions per control period, controller included (callgrind,
     /// first 2 s of S2). Every setting keeps those bars, but a closed-loop figure at the
-    /// 10 µm level is not yet converged at 1: the default law's S1 tip RMS reads 0.055 /
-    /// 0.031 / 0.024 / 0.021 / 0.018 / 0.017 mm at 1 / 2 / 3 / 4 / 8 / 16 substeps (the paper
-    /// law's 0.046 / – / – / 0.021). 2 is the cheapest setting whose S1 tip reading is within
-    /// 2× of the converged one; use 4–8 where wrench accuracy or a converged tip figure
-    /// matters more than speed (the scenario tests judge their bars at 4).
+    /// 10 µm level is not yet converged at 1: the default law's S1 tip RMS reads 0.053 /
+    /// 0.028 / 0.017 / 0.0135 / 0.0127 mm at 1 / 2 / 4 / 8 / 16 substeps (measured
+    /// 2026-12-23). 2 is the cheapest setting under the default law's 0.05 mm S1 bar with
+    /// margin (it reads 2.2× the converged figure); use 4–8 where wrench accuracy or a
+    /// converged tip figure matters more than speed (the scenario tests judge their bars at
+    /// 4). [`PlantLayout::ImpulseJoints`] converges faster in this figure (0.022 mm at 1).
     pub substeps: usize,
     /// rapier PGS iterations per substep (`num_internal_pgs_iterations`, default 8). The loop
     /// joint's three coupled rows converge with the iterations: at 1 substep the wrench error
