@@ -53,6 +53,7 @@ class _SimulationOptions(_ControllerOptions, _ScenarioOptions, total=False):
 
     substeps: Optional[int]
     solver_iterations: Optional[int]
+    layout: Optional[str]
     dt_s: Optional[float]
     noise: Optional[Mapping[str, Any]]
     plant: Optional[Mapping[str, Any]]
@@ -112,7 +113,7 @@ PACKED_INPUTS: List[Tuple[str, List[int]]]
 #: The paper system (``ahpf_core::config::paper_system``): link lengths/masses, object
 #: mass/inertia, grasp and tip distances, gravity.
 PAPER_SYSTEM: Dict[str, Any]
-#: The defaults of a run: ``duration_s``, ``dt_s``, ``substeps``, ``solver_iterations``,
+#: The defaults of a run: ``duration_s``, ``dt_s``, ``substeps``, ``solver_iterations``, ``layout``,
 #: ``contact_stiffness_n_per_m``, ``blend_s``, ``gains``, ``metric_window_s``, …
 DEFAULTS: Dict[str, Any]
 
@@ -375,7 +376,9 @@ class Simulation:
     """A closed-loop simulation: plant (rapier2d), sensors and controller.
 
     ``gains``: as :class:`Controller` (default ``"full-wrench"``, as ``ahpf-sim``). ``substeps``: physics
-    substeps per control period (default 2). ``solver_iterations`` (default 8). ``dt_s``: control period
+    substeps per control period (default 2). ``solver_iterations`` (default 8). ``layout``: the
+    plant's joint layout, ``"multibody"`` (default, layout C) or ``"impulse"`` (layout A, every
+    joint an impulse joint: about half the physics cost at 1 substep). ``dt_s``: control period
     (default 0.001 s). ``blend``: as :class:`Scenario`. ``noise``: a dict of sensor settings
     (``vision_pos_noise_m``, ``vision_angle_noise_rad``, ``vision_vel_noise``,
     ``ft_force_noise_n``, ``ft_torque_noise_nm``, ``ft_bias`` (2, 3), ``vision_latency_steps``,

@@ -98,6 +98,7 @@ def test_the_exported_defaults_are_what_a_run_uses():
     opts = s.info["options"]
     assert opts["gains"] == d["gains"]
     assert opts["substeps"] == d["substeps"] and opts["solver_iterations"] == d["solver_iterations"]
+    assert opts["plant_layout"] == d["layout"] == "multibody"
     assert opts["dt_s"] == d["dt_s"]
     assert opts["plant_params"]["contact_stiffness_n_per_m"] == d["contact_stiffness_n_per_m"]
     assert s.scenario.blend_s == d["blend_s"]

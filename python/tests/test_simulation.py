@@ -173,6 +173,7 @@ def _changed(a, b, column):
     [
         (dict(substeps=ahpf.DEFAULTS["substeps"] + 1), "q"),
         (dict(solver_iterations=4), "q"),
+        (dict(layout="impulse"), "q"),
         (dict(rt="orthogonal"), "tau"),
         (dict(sliding="paper"), "tau"),  # the default law projects s
         (dict(gains={"k_p": 25.0}), "tau"),
@@ -278,6 +279,7 @@ def test_a_controller_fault_ends_the_run_cleanly():
         (dict(retraction=(0.1, 0.2)), ValueError, "retraction"),
         (dict(lambda_id=math.nan), ValueError, "lambda_id"),
         (dict(solver_iterations=0), ValueError, "solver_iterations"),
+        (dict(layout="hybrid"), ValueError, "layout"),
     ],
 )
 def test_bad_options_raise_naming_them(kw, exc, word):

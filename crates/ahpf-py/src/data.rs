@@ -47,6 +47,7 @@ fn defaults_dict<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
     d.set_item("dt_s", o.plant.dt_s)?;
     d.set_item("substeps", o.plant.substeps)?;
     d.set_item("solver_iterations", o.plant.solver_iterations)?;
+    d.set_item("layout", o.plant.layout.name())?;
     d.set_item(
         "contact_stiffness_n_per_m",
         o.plant.params.contact_stiffness_n_per_m,

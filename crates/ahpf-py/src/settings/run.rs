@@ -1,6 +1,7 @@
 //! The options of one simulated run (`Simulation(...)`, one entry of `sweep`), and of
 //! `Scenario(...)`.
 
+use ahpf_sim::plant::PlantLayout;
 use ahpf_sim::runner::Retraction;
 use ahpf_sim::scenario::OffsetStart;
 use ahpf_sim::sensors::{SensorConfig, Sensors};
@@ -30,6 +31,20 @@ impl<'de> Deserialize<'de> for ScenarioName {
         ScenarioId::parse(&s)
             .map(ScenarioName)
             .ok_or_else(|| serde::de::Error::unknown_variant(&s, &["S1", "S2", "S3"]))
+    }
+}
+
+/// `"multibody"` (layout C, the default) or `"impulse"` (layout A: every joint an impulse
+/// joint), case-insensitive (`crates/ahpf-sim/SPEED.md` compares them).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LayoutName(pub PlantLayout);
+
+impl<'de> Deserialize<'de> for LayoutName {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        PlantLayout::from_name(&s)
+            .map(LayoutName)
+            .ok_or_else(|| serde::de::Error::unknown_variant(&s, &["multibody", "impulse"]))
     }
 }
 
@@ -254,6 +269,8 @@ pub struct RunSettings {
     pub substeps: Option<Count>,
     /// Rapier solver iterations per substep, 1 to 100 (default: the plant's).
     pub solver_iterations: Option<Count>,
+    /// The plant's joint layout (default `"multibody"`).
+    pub layout: Option<LayoutName>,
     /// Control period, s, in (0, 0.1] (default 0.001).
     pub dt_s: Option<Real>,
     /// See [`ScenarioSettings::blend`].
@@ -317,6 +334,9 @@ impl RunSettings {
         }
         if let Some(n) = self.solver_iterations {
             opts.plant.solver_iterations = count_in("solver_iterations", n, 1, 100)?;
+        }
+        if let Some(LayoutName(layout)) = self.layout {
+            opts.plant.layout = layout;
         }
         if let Some(Real(dt)) = self.dt_s {
             if !(dt.is_finite() && dt > 0.0 && dt <= 0.1) {
