@@ -141,9 +141,8 @@ pub fn damped_pinv3<T: RealField + Copy>(
     j: &Matrix3<T>,
     d: &Damping<T>,
 ) -> Result<Matrix3<T>, PinvError> {
-    if !crate::all_finite(j.as_slice()) {
-        return Err(PinvError::NonFinite);
-    }
+    // No finiteness test here: a non-finite `J` makes `‖J‖_F²` non-finite, so the SVD-free
+    // path returns `None` and the SVD form reports `NonFinite`.
     match damped_pinv3_no_svd(j, d) {
         Some(p) => Ok(p),
         None => damped_pinv3_svd(j, d),
