@@ -496,7 +496,8 @@ fn decorrelated_rls_is_exact_with_exact_sensors() {
 
 /// Excitation gating over a long static hold (60 s, README noise, biases, forgetting 0.999,
 /// i.e. a 1 s memory that would wind the covariance up by e⁶⁰ along every unexcited
-/// direction under plain exponential forgetting): no variance ever exceeds its prior, the
+/// direction under plain exponential forgetting): no variance exceeds its prior by more than
+/// 1e-4 relative (see the bar), the
 /// trace stays below the prior's, the combination a static hold does see (the contact force,
 /// `B − m g⃗`) is pinned, and the mass, which it cannot see, keeps a large reported σ that
 /// covers its error.
@@ -521,7 +522,18 @@ fn static_hold_keeps_the_covariance_bounded_and_says_the_mass_is_unknown() {
         sd.mass_kg,
         e.mass_kg - 1.0
     );
-    assert!(r.max_var_ratio <= 1.0 + 1e-6, "variance above its prior");
+    // Forgetting is applied only while every variance is within its prior, but it forgets
+    // along `h` whatever that information was, the prior's included; when the residual scale
+    // later falls, the prior's re-weighting (module doc, "Uncertainty") then lifts such a
+    // direction slightly above its prior: 1.6e-5 relative here (at samples 49 650 and 50 050,
+    // scale 1.157 → 1.132 and 1.120 → 1.080). Plain exponential forgetting would wind up by
+    // e⁶⁰; the bar is on windup, with that overshoot inside it. (Until 2026-12-23 this bar was
+    // 1e-6, which the rounding of that day's code happened to meet.)
+    assert!(
+        r.max_var_ratio <= 1.0 + 1e-4,
+        "variance above its prior: {:e}",
+        r.max_var_ratio - 1.0
+    );
     assert!(
         r.max_trace <= p0.sum() * (1.0 + 1e-6),
         "trace above the prior's"

@@ -120,7 +120,9 @@
 //! drift of unexcited parameters). Excitation awareness: a row with `r < excitation_min`
 //! carries no new information and is skipped altogether, and forgetting (`ε < 1`) is only
 //! applied while every variance is below its prior and the trace below
-//! `max_covariance_trace`, so the covariance stays bounded by the prior.
+//! `max_covariance_trace`, so the covariance stays bounded by the prior (up to the small
+//! overshoots [`RlsEstimator::covariance`] describes: forgetting along `h` forgets the
+//! prior's information there too).
 //!
 //! # Uncertainty
 //!
@@ -280,9 +282,11 @@ impl<T: RealField + Copy> RlsEstimator<T> {
     }
 
     /// The covariance of [`Self::theta`]: the recursion's `P` (assumed-noise units) times
-    /// [`Self::residual_scale`], in squared parameter units. It never exceeds the prior along
-    /// any axis (by more than one sample's forgetting). [`Self::std_devs`] widens it further
-    /// for the few-block uncertainty of the scale.
+    /// [`Self::residual_scale`], in squared parameter units. It stays at or below the prior
+    /// along every axis up to small overshoots: one sample's forgetting, and the prior's
+    /// re-weighting after a fall of the scale along a direction whose prior information was
+    /// partly forgotten (1.6e-5 relative in `tests/rls_tare.rs`'s 60 s static hold).
+    /// [`Self::std_devs`] widens it further for the few-block uncertainty of the scale.
     pub fn covariance(&self) -> SMatrix<T, RLS_PARAMS, RLS_PARAMS> {
         self.cov * self.scale.var.max(T::zero())
     }
