@@ -840,6 +840,7 @@ mod vs_rapier {
                 settings.push((substeps, iters, 1, false));
             }
         }
+        settings.extend([(1, 24, 1, false), (1, 32, 1, false)]);
         settings.extend([(1, 8, 1, true), (2, 8, 1, true), (2, 4, 1, true)]);
         print_curve(PlantLayout::ImpulseJoints, &settings);
     }
