@@ -10,18 +10,11 @@
 
 use ahpf_core::surface::Surface;
 use ahpf_sim::environment;
-use ahpf_sim::plant::{Plant, PlantConfig, PlantLayout, PlantState, SystemParams};
+use ahpf_sim::plant::{Plant, PlantConfig, PlantState, SystemParams};
 
-/// The configuration these tests start from: the default, in the joint layout named by the
-/// environment variable `AHPF_PLANT_LAYOUT` (`multibody` or `impulse`) if it is set.
-fn base_config() -> PlantConfig {
-    let mut cfg = PlantConfig::default();
-    if let Ok(name) = std::env::var("AHPF_PLANT_LAYOUT") {
-        cfg.layout = PlantLayout::from_name(&name)
-            .unwrap_or_else(|| panic!("AHPF_PLANT_LAYOUT: unknown layout `{name}`"));
-    }
-    cfg
-}
+#[path = "common/layout.rs"]
+mod layout;
+use layout::base_config;
 
 fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
     a[0] * b[1] - a[1] * b[0]

@@ -3,19 +3,12 @@
 #![allow(clippy::needless_range_loop)] // index loops mirror the state layout
 
 use ahpf_core::Measurement;
-use ahpf_sim::plant::{Plant, PlantConfig, PlantLayout, PlantState};
+use ahpf_sim::plant::{Plant, PlantState};
 use ahpf_sim::sensors::{SensorConfig, Sensors};
 
-/// The configuration these tests start from: the default, in the joint layout named by the
-/// environment variable `AHPF_PLANT_LAYOUT` (`multibody` or `impulse`) if it is set.
-fn base_config() -> PlantConfig {
-    let mut cfg = PlantConfig::default();
-    if let Ok(name) = std::env::var("AHPF_PLANT_LAYOUT") {
-        cfg.layout = PlantLayout::from_name(&name)
-            .unwrap_or_else(|| panic!("AHPF_PLANT_LAYOUT: unknown layout `{name}`"));
-    }
-    cfg
-}
+#[path = "common/layout.rs"]
+mod layout;
+use layout::base_config;
 
 /// A synthetic state whose every field is a distinct function of `k`, so shifts are visible.
 fn synth(base: &PlantState, k: usize) -> PlantState {

@@ -583,16 +583,7 @@ mod vs_rapier {
     use ahpf_sim::plant::{Plant, PlantConfig, PlantLayout, SystemParams};
     use nalgebra::Vector2;
 
-    /// The default plant configuration, in the joint layout named by the environment variable
-    /// `AHPF_PLANT_LAYOUT` (`multibody` or `impulse`) if it is set.
-    fn base_config() -> PlantConfig {
-        let mut cfg = PlantConfig::default();
-        if let Ok(name) = std::env::var("AHPF_PLANT_LAYOUT") {
-            cfg.layout = PlantLayout::from_name(&name)
-                .unwrap_or_else(|| panic!("AHPF_PLANT_LAYOUT: unknown layout `{name}`"));
-        }
-        cfg
-    }
+    use super::common::layout::base_config;
 
     /// The rapier plant with `substeps` and otherwise the default solver settings.
     fn rapier(env: Env, substeps: usize) -> Plant {

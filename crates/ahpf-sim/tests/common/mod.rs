@@ -1,5 +1,6 @@
 //! Helpers shared by the integration tests (`mod common;`).
 
+pub mod layout;
 pub mod reference_plant;
 
 /// Runs the jobs on two threads (the machine has two cores), keeping their order.
