@@ -61,6 +61,7 @@ def _options(
     duration_s: float,
     substeps: Optional[int],
     bars: Any,
+    layout: Optional[str] = None,
 ) -> Dict[str, Any]:
     o: Dict[str, Any] = {
         "gains": gains,
@@ -73,6 +74,8 @@ def _options(
         o["ranges"] = dict(ranges)
     if substeps is not None:
         o["substeps"] = int(substeps)
+    if layout is not None:
+        o["layout"] = str(layout)
     return o
 
 
@@ -131,6 +134,7 @@ def sweep(
     duration_s: float = 10.0,
     substeps: Optional[int] = None,
     bars: Any = "issue3",
+    layout: Optional[str] = None,
     threads: Optional[int] = None,
     scheduler: Optional[str] = None,
     chunk: int = 4,
@@ -146,7 +150,9 @@ def sweep(
         gains: the law's preset (default the default law, ``full-wrench``).
         controllers, scenarios: what each draw runs.
         duration_s: run length (> 5 s: the metric window is [5, 10] s).
-        substeps: physics substeps per period (default the simulator's, 1).
+        substeps: physics substeps per period (default the simulator's, 2).
+        layout: the plant's joint layout, ``"multibody"`` (default) or ``"impulse"``
+            (every joint an impulse joint; ``crates/ahpf-sim/SPEED.md``).
         bars: a name of :data:`BAR_NAMES` or ``{"name": ..., "bars": [{"metric", "max",
             "applies": "all"|"free"|"contact"}]}``.
         threads: local Rust threads (default every core).
@@ -159,7 +165,7 @@ def sweep(
         raise ValueError(f"argument `n`: {n} must be >= 0")
     if chunk < 1:
         raise ValueError(f"argument `chunk`: {chunk} must be >= 1")
-    options = _options(ranges, gains, controllers, scenarios, duration_s, substeps, bars)
+    options = _options(ranges, gains, controllers, scenarios, duration_s, substeps, bars, layout)
     start = time.perf_counter()
     if scheduler is None:
         draws = _lists(_ahpf.mc_sweep(seed, 0, n, options, threads=threads, progress=progress))
@@ -179,7 +185,8 @@ def replay(draw_seed: int, **kwargs: Any) -> "SweepResult":
     threads = kwargs.pop("threads", None)
     progress = kwargs.pop("progress", None)
     defaults = dict(ranges=None, gains="full-wrench", controllers=("ahpf", "chpf"),
-                    scenarios=("S1", "S2", "S3"), duration_s=10.0, substeps=None, bars="issue3")
+                    scenarios=("S1", "S2", "S3"), duration_s=10.0, substeps=None, bars="issue3",
+                    layout=None)
     unknown = set(kwargs) - set(defaults)
     if unknown:
         raise TypeError(f"replay() got unexpected keyword arguments {sorted(unknown)}")

@@ -117,6 +117,16 @@ def test_run_json_prints_the_metrics(capsys, tmp_path):
     assert (tmp_path / "r.mcap").exists()
 
 
+def test_run_layout_reaches_the_simulation(capsys):
+    assert cli.main(["run", "--scenario", "s1", "--controller", "chpf", "--duration", "0.2",
+                     "--json", "--layout", "impulse"]) == 0
+    m = json.loads(capsys.readouterr().out.strip())
+    py = ahpf.Simulation("S1", "chpf", duration_s=0.2, layout="impulse").run().metrics
+    assert metrics_without_wall(m) == metrics_without_wall(py)
+    c = ahpf.Simulation("S1", "chpf", duration_s=0.2).run().metrics
+    assert metrics_without_wall(m) != metrics_without_wall(c)
+
+
 @pytest.mark.parametrize(
     "argv",
     [
@@ -126,6 +136,8 @@ def test_run_json_prints_the_metrics(capsys, tmp_path):
         ["reproduce", "--duration", "x"],
         ["reproduce", "--threads", "0"],
         ["run", "--scenario", "S4", "--controller", "ahpf"],
+        ["run", "--scenario", "S1", "--controller", "ahpf", "--layout", "hybrid"],
+        ["sweep", "--layout", "hybrid"],
         ["frobnicate"],
     ],
 )

@@ -93,7 +93,18 @@ def test_success_rates_and_coverage_count_the_runs():
                          if r["contact_force_rms_n"] is not None)
 
 
+def test_the_layout_option_reaches_the_plant():
+    one = dict(seed=4, controllers=["ahpf"], scenarios=["S2"], duration_s=6.0, threads=1)
+    c = montecarlo.sweep(1, **one).rows()[0]
+    a = montecarlo.sweep(1, layout="impulse", **one).rows()[0]
+    assert c["tip_rms_mm"] != a["tip_rms_mm"]
+    # The same draw: only the plant's numerical layout differs, not the physics.
+    assert abs(a["tip_rms_mm"] - c["tip_rms_mm"]) < 0.1 * c["tip_rms_mm"]
+
+
 def test_bad_options_are_value_errors_naming_the_option():
+    with pytest.raises(ValueError, match="layout"):
+        montecarlo.sweep(1, layout="hybrid")
     with pytest.raises(ValueError, match="object_mass_kg"):
         montecarlo.sweep(1, ranges={"object_mass_kg": {"min": 3.0, "max": 1.0}})
     with pytest.raises(ValueError, match="mass"):

@@ -5,6 +5,7 @@
 
 use ahpf_sim::bars::{Bars, NAMES};
 use ahpf_sim::montecarlo::{self, McError, Ranges, SweepOptions};
+use ahpf_sim::plant::PlantLayout;
 use ahpf_sim::presets::{Preset, Scheme};
 use ahpf_sim::scenario::ScenarioId;
 use pyo3::exceptions::PyValueError;
@@ -33,6 +34,7 @@ struct McSettings {
     scenarios: Vec<String>,
     duration_s: f64,
     substeps: Option<usize>,
+    layout: Option<String>,
     bars: BarsSpec,
     controller_knows_latency: bool,
 }
@@ -47,6 +49,7 @@ impl Default for McSettings {
             scenarios: o.scenarios.iter().map(|s| s.name().into()).collect(),
             duration_s: o.duration_s,
             substeps: None,
+            layout: None,
             bars: BarsSpec::Name(o.bars.name),
             controller_knows_latency: o.controller_knows_latency,
         }
@@ -88,12 +91,18 @@ impl McSettings {
             }
         };
         let d = SweepOptions::default();
+        let layout = match &self.layout {
+            None => d.layout,
+            Some(l) => PlantLayout::from_name(l)
+                .ok_or_else(|| bad("layout", l, "multibody, impulse".into()))?,
+        };
         let opts = SweepOptions {
             gains,
             controllers,
             scenarios,
             duration_s: self.duration_s,
             substeps: self.substeps.unwrap_or(d.substeps),
+            layout,
             bars,
             controller_knows_latency: self.controller_knows_latency,
         };

@@ -51,6 +51,8 @@ def _spec(args: argparse.Namespace, scenario: str, controller: str,
         spec["duration_s"] = args.duration
     if args.substeps is not None:
         spec["substeps"] = args.substeps
+    if args.layout is not None:
+        spec["layout"] = args.layout
     if args.raw_step:
         spec["blend"] = False
     return spec

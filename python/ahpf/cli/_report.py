@@ -18,7 +18,8 @@ def _settings_md(args: argparse.Namespace) -> List[str]:
         f"- duration: {args.duration if args.duration is not None else DEFAULTS['duration_s']:g}"
         f" s per run; metric window {_window()} (estimates at the last sample)",
         f"- substeps: {args.substeps if args.substeps is not None else DEFAULTS['substeps']} per "
-        f"{DEFAULTS['dt_s'] * 1e3:g} ms period",
+        f"{DEFAULTS['dt_s'] * 1e3:g} ms period, plant layout "
+        f"{args.layout if args.layout is not None else DEFAULTS['layout']}",
         f"- start offsets: {start}",
         "- sensors: exact (no noise); plant: rapier2d-f64, penalty contact K_t = "
         f"{DEFAULTS['contact_stiffness_n_per_m'] / 1e3:g} kN/m",

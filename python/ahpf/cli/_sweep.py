@@ -59,6 +59,8 @@ def _sweep_parser(sub: Any) -> None:
                         f"metric window is {_window()})")
     w.add_argument("--substeps", type=_positive_int, default=None, metavar="N",
                    help=f"physics substeps per period (default {DEFAULTS['substeps']})")
+    w.add_argument("--layout", choices=("multibody", "impulse"), default=None,
+                   help=f"the plant's joint layout (default {DEFAULTS['layout']})")
     w.add_argument("--ranges", default=None, metavar="FILE",
                    help="JSON file overriding some ranges, e.g. {\"ft_bias_force_max_n\": 0} "
                         "(keys: ahpf.montecarlo.RANGES)")
@@ -86,7 +88,7 @@ def run_sweep(args: argparse.Namespace) -> int:
             ranges = json.load(f)
     common = dict(ranges=ranges, gains=args.gains, controllers=args.controllers,
                   scenarios=args.scenarios, duration_s=args.duration, substeps=args.substeps,
-                  bars=args.bars)
+                  bars=args.bars, layout=args.layout)
     if args.replay is not None:
         res = montecarlo.replay(args.replay, threads=args.threads, **common)
         d = res.draws[0]

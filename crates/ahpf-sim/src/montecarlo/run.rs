@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 use super::{Draw, RangeError, Ranges, draw_seed};
 use crate::bars::{BarError, Bars, Failure};
 use crate::metrics::{Metrics, WINDOW_S};
-use crate::plant::PlantConfig;
+use crate::plant::{PlantConfig, PlantLayout};
 use crate::presets::{Preset, Scheme};
 use crate::runner::{RunError, RunOptions, Simulation};
 use crate::scenario::ScenarioId;
@@ -31,6 +31,8 @@ pub struct SweepOptions {
     pub duration_s: f64,
     /// Physics substeps per control period (default: the plant's, 2).
     pub substeps: usize,
+    /// The plant's joint layout (default: the plant's, layout C).
+    pub layout: PlantLayout,
     /// The bars each run is judged against (default: issue 3's).
     pub bars: Bars,
     /// Whether the controller is told the drawn vision latency
@@ -47,6 +49,7 @@ impl Default for SweepOptions {
             scenarios: ScenarioId::ALL.to_vec(),
             duration_s: 10.0,
             substeps: PlantConfig::default().substeps,
+            layout: PlantConfig::default().layout,
             bars: Bars::issue3(),
             controller_knows_latency: true,
         }
@@ -199,6 +202,7 @@ fn try_run(
     let mut o = RunOptions::new(id, c)?.with_gains(opts.gains)?;
     o.plant.params = draw.params();
     o.plant.substeps = opts.substeps;
+    o.plant.layout = opts.layout;
     o.sensors = draw.sensors();
     o.scenario.duration_s = opts.duration_s;
     if opts.controller_knows_latency {
