@@ -155,12 +155,14 @@ use crate::all_finite;
 
 mod config;
 mod report;
+mod row;
 mod rows;
 mod scale;
 pub mod tare;
 
 pub use config::{BiasFrame, RlsConfig};
 pub use report::{InertialEstimate, RlsStdDevs};
+use row::max_abs;
 pub use rows::RlsSample;
 use rows::sample_rows;
 use scale::Scale;
@@ -395,111 +397,6 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         self.filter_mode = None;
         self.since_restart_s = T::zero();
     }
-
-    /// One scalar update with directional forgetting (module doc); returns the a-posteriori
-    /// residual `y − hᵀθ` (the a-priori one when the row is skipped).
-    ///
-    /// `P` is kept exactly symmetric (it starts diagonal and every update is a symmetric
-    /// rank-one term), so `P h` and the update are formed over the plain arrays, without
-    /// the symmetrising average `(P + Pᵀ)/2` (which returns `P` itself, bit for bit).
-    // Not inlined: inlined twice into `update` it cost 147 more instructions per f64 cycle
-    // (31 in f32; callgrind, paper preset), from register pressure in the caller.
-    #[inline(never)]
-    fn rls_row(&mut self, cfg: &RlsConfig<T>, h: &RlsTheta<T>, y: T) -> T {
-        let err = y - h.dot(&self.theta);
-        let ph = self.cov * h;
-        let r = h.dot(&ph);
-        if !(r.is_finite() && r > cfg.excitation_min && r > T::zero()) {
-            return err;
-        }
-        let mu = cfg.forgetting;
-        let s2 = self.scale.var;
-        let [pv] = &self.prior_var.data.0;
-        // Every variance within its prior, and the trace within its bound: one pass over the
-        // diagonal, bitwise (no early exit) so it has no branches. `trace` sums in the order
-        // nalgebra's `trace()` does.
-        let (within, trace) = self.cov.data.0.iter().enumerate().zip(pv).fold(
-            (true, T::zero()),
-            |(ok, tr), ((i, col), p0)| match col.get(i) {
-                Some(p) => (ok & (*p * s2 <= *p0), tr + *p),
-                None => (false, tr),
-            },
-        );
-        let within_prior = within & (trace * s2 <= cfg.max_covariance_trace);
-        let eps = if within_prior && mu < T::one() {
-            mu - (T::one() - mu) / r
-        } else {
-            T::one()
-        };
-        let denom = T::one() + eps * r;
-        if !(denom > T::zero()) {
-            return err;
-        }
-        let theta = self.theta + ph * (err / denom);
-        if !all_finite(theta.as_slice()) {
-            return err;
-        }
-        // `y − hᵀθ_new = err (1 − r/denom) = err (1 − (1 − ε) r)/denom`, the last form exact
-        // for ε = 1 (no cancellation against the a-priori error).
-        let post = err * (T::one() - (T::one() - eps) * r) / denom;
-        let k = eps / denom;
-        // The rank-one term `k (P h)(P h)ᵀ` as `g sᵀ` with `g = √|k| P h` and `s = ±g` (the
-        // sign of `k`): one multiply per entry, and entry `(i, j)` is `g_i s_j`, `(j, i)` is
-        // `g_j s_i`, the same product up to an exact sign, so `P` stays exactly symmetric.
-        let root = k.abs().sqrt();
-        let g = ph * root;
-        let s = if k < T::zero() { -g } else { g };
-        let ([gs], [ss]) = (&g.data.0, &s.data.0);
-        // `|P_ij − g_i s_j| ≤ max|P| + max|g|²`: when that stays below `IN_PLACE_LIMIT` the
-        // update cannot overflow and is applied in place (no copy of `P`, no finiteness test
-        // of its 100 entries); otherwise it is formed out of place and committed only if
-        // finite. The two paths compute the same entries, bit for bit. (A finite `θ` after
-        // the update implies a finite `P h`.)
-        let a = max_abs(gs);
-        let grow = a * a;
-        let limit = T::from_subset(&IN_PLACE_LIMIT);
-        if grow.is_finite() && self.cov_abs_bound + grow <= limit {
-            for (col, sj) in self.cov.data.0.iter_mut().zip(ss) {
-                for (c, gi) in col.iter_mut().zip(gs) {
-                    *c -= *gi * *sj;
-                }
-            }
-            self.cov_abs_bound += grow;
-            self.theta = theta;
-            return post;
-        }
-        let mut cov = Cov::<T>::zeros();
-        for ((out, col), sj) in cov.data.0.iter_mut().zip(&self.cov.data.0).zip(ss) {
-            for ((o, c), gi) in out.iter_mut().zip(col).zip(gs) {
-                *o = *c - *gi * *sj;
-            }
-        }
-        if all_finite(cov.as_slice()) {
-            self.theta = theta;
-            self.cov = cov;
-            self.cov_abs_bound = max_abs(self.cov.as_slice());
-            post
-        } else {
-            err
-        }
-    }
-}
-
-/// Below this bound on `max |P_ij|` after a row (assumed-noise units; a physical `P` is
-/// of order its prior, 1e-6 to 1e2) a row update cannot overflow in `f32` (3.4e38) nor `f64`
-/// and runs in place ([`RlsEstimator::rls_row`]).
-const IN_PLACE_LIMIT: f64 = 1.0e30;
-
-/// `max |v_i|` (0 for an empty slice; a NaN entry is ignored by `max`, so callers test
-/// finiteness separately).
-#[inline]
-fn max_abs<T: RealField + Copy>(v: &[T]) -> T {
-    // A select, not `max` (its NaN rule costs several instructions per element); a NaN
-    // compares false and is skipped, as `max` would skip it.
-    v.iter().fold(T::zero(), |m, x| {
-        let a = x.abs();
-        if a > m { a } else { m }
-    })
 }
 
 #[cfg(test)]
