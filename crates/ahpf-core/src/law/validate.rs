@@ -21,13 +21,11 @@ impl<T: RealField + Copy> Controller<T> {
         }
         // Fast path: one sum over every input is 0 exactly when all are finite; only when it
         // is not are the inputs tested one by one, to name the first non-finite one.
-        #[allow(clippy::eq_op)] // `x − x`: 0 or NaN.
-        let scalars = (r.lambda_id - r.lambda_id) + (r.lambda_td - r.lambda_td);
+        let scalars = crate::nan_probe(&[r.lambda_id, r.lambda_td]);
         let surface = match r.surface {
             Surface::None => T::zero(),
             Surface::Flat { point, normal } => probe(&point) + probe(&normal),
-            #[allow(clippy::eq_op)]
-            Surface::Disc { centre, radius } => probe(&centre) + (radius - radius),
+            Surface::Disc { centre, radius } => probe(&centre) + crate::nan_probe(&[radius]),
         };
         let all = probe(&m.q)
             + probe(&m.qd)
