@@ -27,13 +27,18 @@ const TO_STEP: usize = 10_000;
 /// otherwise.
 type Setting = Option<(usize, usize, PlantLayout)>;
 
-fn s2_at(step: usize, setting: Setting) -> Simulation {
-    let mut opts = RunOptions::new(ScenarioId::S2, Scheme::Ahpf).expect("S2 options");
+/// `setting` on `opts.plant` (nothing for `None`, the default).
+fn apply(setting: Setting, opts: &mut RunOptions) {
     if let Some((substeps, iterations, layout)) = setting {
         opts.plant.substeps = substeps;
         opts.plant.solver_iterations = iterations;
         opts.plant.layout = layout;
     }
+}
+
+fn s2_at(step: usize, setting: Setting) -> Simulation {
+    let mut opts = RunOptions::new(ScenarioId::S2, Scheme::Ahpf).expect("S2 options");
+    apply(setting, &mut opts);
     let mut sim = Simulation::new(opts).expect("S2 simulation builds");
     // The bench steps by hand, far past the scenario's samples: keep no trace.
     sim.set_recording(false);
@@ -43,6 +48,19 @@ fn s2_at(step: usize, setting: Setting) -> Simulation {
             .expect("controller accepts the S2 approach");
     }
     sim
+}
+
+/// One 10 s S2 run of the paper law (no tare maneuver) at the plant setting `setting`.
+fn s2_paper(setting: Setting) -> ahpf::sim::Metrics {
+    let mut o = RunOptions::new(ScenarioId::S2, Scheme::Ahpf)
+        .and_then(|o| o.with_gains(Preset::Paper))
+        .expect("S2 options");
+    apply(setting, &mut o);
+    let r = Simulation::new(o)
+        .and_then(|s| s.run(None))
+        .expect("S2 runs");
+    assert!(r.fault.is_none(), "S2 with AHPF faulted: {:?}", r.fault);
+    r.metrics
 }
 
 fn sim_step(c: &mut Criterion) {
@@ -118,32 +136,10 @@ fn scenario(c: &mut Criterion) {
     });
     // The paper law (no tare maneuver: 10 s simulated, as the landed code's `S2_ahpf` was) at
     // the default solver setting, for a like-for-like ratio against issue 11's landed code.
-    g.bench_function("S2_ahpf_paper", |b| {
-        b.iter(|| {
-            let o = RunOptions::new(ScenarioId::S2, Scheme::Ahpf)
-                .and_then(|o| o.with_gains(Preset::Paper))
-                .expect("S2 options");
-            let r = Simulation::new(o)
-                .and_then(|s| s.run(None))
-                .expect("S2 runs");
-            assert!(r.fault.is_none(), "S2 with AHPF faulted: {:?}", r.fault);
-            r.metrics
-        })
-    });
+    g.bench_function("S2_ahpf_paper", |b| b.iter(|| s2_paper(None)));
     // The same on layout A at 1 substep × 8 iterations.
     g.bench_function("S2_ahpf_paper_impulse_1x8", |b| {
-        b.iter(|| {
-            let mut o = RunOptions::new(ScenarioId::S2, Scheme::Ahpf)
-                .and_then(|o| o.with_gains(Preset::Paper))
-                .expect("S2 options");
-            o.plant.substeps = 1;
-            o.plant.layout = PlantLayout::ImpulseJoints;
-            let r = Simulation::new(o)
-                .and_then(|s| s.run(None))
-                .expect("S2 runs");
-            assert!(r.fault.is_none(), "S2 with AHPF faulted: {:?}", r.fault);
-            r.metrics
-        })
+        b.iter(|| s2_paper(Some((1, 8, PlantLayout::ImpulseJoints))))
     });
     g.finish();
 }
