@@ -1,11 +1,12 @@
 //! Criterion benchmarks of the simulator (issue 5): `sim_step/S2`, one control period of the
 //! closed loop (sensors, AHPF step, rapier physics with its substeps), and `scenario/S2_ahpf`,
 //! a whole S2 run of the default law (its 10 s tare maneuver, then the 10 s task: 20 000
-//! periods, trace and metrics included), both with the plant's default solver setting; `sim_step/S2_4x8` is the step at the pre-issue-11
-//! default (4 substeps × 8 iterations), for the ratio in one run; `scenario/S2_ahpf_paper`, the
-//! paper law without the default law's tare maneuver (10 s simulated, as the landed bench), and
-//! `scenario/S2_ahpf_paper_impulse_1x8` / `sim_step/S2_impulse_1x8`, the same on layout A
-//! (`PlantLayout::ImpulseJoints`) at 1 substep × 8 iterations (`crates/ahpf-sim/SPEED.md`).
+//! periods, trace and metrics included), both at the plant's default (layout A, 1 substep × 24
+//! iterations); `scenario/S2_ahpf_paper`, the paper law without the default law's tare maneuver
+//! (10 s simulated, as issue 11's landed `scenario/S2_ahpf`). For the ratios in one run, the
+//! same on the other settings of `crates/ahpf-sim/SPEED.md`: `*_multibody_2x8` (layout C at its
+//! default), `sim_step/S2_multibody_4x8` (the default before issue 11) and `*_impulse_1x8`
+//! (layout A at 8 iterations, which misses the static-hold bar).
 //!
 //! Full run (report these numbers, never assert them):
 //! `cargo bench --bench simulation -- --warm-up-time 1 --measurement-time 3`.
@@ -65,15 +66,12 @@ fn s2_paper(setting: Setting) -> ahpf::sim::Metrics {
 
 fn sim_step(c: &mut Criterion) {
     let mut g = c.benchmark_group("sim_step");
-    // `S2`: the default solver setting (2 substeps × 8 iterations); `S2_1x8`: the fastest
-    // setting that keeps issue 3's plant tolerances; `S2_4x8`: the default before issue 11
-    // (`crates/ahpf-sim/SPEED.md`); `S2_impulse_1x8`: layout A at 1 × 8.
-    let c = PlantLayout::MultibodyLoop;
+    let (a, c) = (PlantLayout::ImpulseJoints, PlantLayout::MultibodyLoop);
     for (id, setting) in [
         ("S2", None),
-        ("S2_1x8", Some((1, 8, c))),
-        ("S2_4x8", Some((4, 8, c))),
-        ("S2_impulse_1x8", Some((1, 8, PlantLayout::ImpulseJoints))),
+        ("S2_multibody_2x8", Some((2, 8, c))),
+        ("S2_multibody_4x8", Some((4, 8, c))),
+        ("S2_impulse_1x8", Some((1, 8, a))),
     ] {
         bench_steps(&mut g, id, setting);
     }
@@ -122,22 +120,13 @@ fn scenario(c: &mut Criterion) {
             r.metrics
         })
     });
-    // The same at 1 substep × 8 iterations (the default during issue 11's measurements).
-    g.bench_function("S2_ahpf_1x8", |b| {
-        b.iter(|| {
-            let mut o = RunOptions::new(ScenarioId::S2, Scheme::Ahpf).expect("S2 options");
-            o.plant.substeps = 1;
-            let r = Simulation::new(o)
-                .and_then(|s| s.run(None))
-                .expect("S2 runs");
-            assert!(r.fault.is_none(), "S2 with AHPF faulted: {:?}", r.fault);
-            r.metrics
-        })
-    });
     // The paper law (no tare maneuver: 10 s simulated, as the landed code's `S2_ahpf` was) at
     // the default solver setting, for a like-for-like ratio against issue 11's landed code.
     g.bench_function("S2_ahpf_paper", |b| b.iter(|| s2_paper(None)));
-    // The same on layout A at 1 substep × 8 iterations.
+    // The same on layout C at its default 2 × 8, and on layout A at 1 × 8.
+    g.bench_function("S2_ahpf_paper_multibody_2x8", |b| {
+        b.iter(|| s2_paper(Some((2, 8, PlantLayout::MultibodyLoop))))
+    });
     g.bench_function("S2_ahpf_paper_impulse_1x8", |b| {
         b.iter(|| s2_paper(Some((1, 8, PlantLayout::ImpulseJoints))))
     });

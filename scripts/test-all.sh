@@ -16,6 +16,10 @@ cargo clippy --workspace --all-targets -- -D warnings
 step "Rust tests (release: the closed-loop scenarios run 10 s of physics each)"
 cargo test --release --workspace --exclude ahpf-py --exclude ahpf-py-ext
 
+step "the plant tests again on layout C (the default is layout A; C stays selectable)"
+AHPF_PLANT_LAYOUT=multibody cargo test --release -p ahpf-sim --test plant_static \
+  --test plant_dynamic --test plant_sensors --test reference_plant
+
 step "docs"
 RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --workspace --exclude ahpf-py --exclude ahpf-py-ext
 

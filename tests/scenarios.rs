@@ -13,9 +13,9 @@ fn run(id: ScenarioId, c: Scheme, gains: Preset) -> RunResult {
         .and_then(|o| o.with_gains(gains))
         .expect("options");
     if gains == Preset::FullWrench {
-        // The sound-law bars are judged against the accurate plant (4 substeps: joints within
-        // 1.3e-4 rad of the reference DAE, `crates/ahpf-sim/SPEED.md`; S1's tip within 22 % of
-        // its converged reading). The default plant's S1 has its own test below.
+        // The sound-law bars are judged against the accurate plant (2 substeps of layout A:
+        // joints within 2.7e-4 rad of the reference DAE, `crates/ahpf-sim/SPEED.md`; S1's tip
+        // within 16 % of its converged reading). The default plant's S1 has its own test below.
         opts.plant.substeps = ACCURATE_SUBSTEPS;
     }
     Simulation::new(opts)
@@ -59,8 +59,9 @@ fn m(v: Option<f64>, what: &str) -> f64 {
 }
 
 const GAINS: [Preset; 4] = Preset::ALL;
-/// Substeps of the accurate plant setting (the landed default before the speed work).
-const ACCURATE_SUBSTEPS: usize = 4;
+/// Substeps of the accurate plant setting (layout A, the default's 24 iterations; cheaper than
+/// the landed 4 × 8 of layout C and closer to the converged closed-loop figures).
+const ACCURATE_SUBSTEPS: usize = 2;
 
 /// Issue 3's bars ([`Bars::issue3`], the one definition the Monte-Carlo sweep judges with
 /// too): every preset's AHPF in every scenario.
@@ -208,9 +209,9 @@ fn full_wrench_fair_chpf_is_10x_worse_in_tip_and_contact_force() {
     }
 }
 
-/// At the default plant resolution (2 substeps, the one `ahpf-sim run` uses) the new default
-/// law still meets S1's 0.05 mm tip bar (it reads 0.031 mm there, 0.021 at 4 substeps and
-/// 0.017 converged; at 1 substep the plant alone adds enough to read 0.055).
+/// At the default plant resolution (layout A, 1 substep × 24, the one `ahpf-sim run` uses) the
+/// default law meets S1's 0.05 mm tip bar (it reads 0.022 mm there, 0.0145 at 2 substeps and
+/// about 0.0125 converged; layout C at 1 substep reads 0.053, which is why C's default is 2).
 #[test]
 fn full_wrench_s1_tip_within_0_05_mm_at_the_default_plant_resolution() {
     let opts = RunOptions::new(ScenarioId::S1, Scheme::Ahpf)

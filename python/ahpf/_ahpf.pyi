@@ -375,10 +375,11 @@ class Scenario:
 class Simulation:
     """A closed-loop simulation: plant (rapier2d), sensors and controller.
 
-    ``gains``: as :class:`Controller` (default ``"full-wrench"``, as ``ahpf-sim``). ``substeps``: physics
-    substeps per control period (default 2). ``solver_iterations`` (default 8). ``layout``: the
-    plant's joint layout, ``"multibody"`` (default, layout C) or ``"impulse"`` (layout A, every
-    joint an impulse joint: about half the physics cost at 1 substep). ``dt_s``: control period
+    ``gains``: as :class:`Controller` (default ``"full-wrench"``, as ``ahpf-sim``). ``layout``: the
+    plant's joint layout, ``"impulse"`` (default, layout A: every joint an impulse joint) or
+    ``"multibody"`` (layout C: two multibodies and one loop joint), each at its own default
+    resolution. ``substeps``: physics substeps per control period (default the layout's: 1 in
+    A, 2 in C). ``solver_iterations`` (default the layout's: 24 in A, 8 in C). ``dt_s``: control period
     (default 0.001 s). ``blend``: as :class:`Scenario`. ``noise``: a dict of sensor settings
     (``vision_pos_noise_m``, ``vision_angle_noise_rad``, ``vision_vel_noise``,
     ``ft_force_noise_n``, ``ft_torque_noise_nm``, ``ft_bias`` (2, 3), ``vision_latency_steps``,

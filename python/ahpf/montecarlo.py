@@ -150,9 +150,10 @@ def sweep(
         gains: the law's preset (default the default law, ``full-wrench``).
         controllers, scenarios: what each draw runs.
         duration_s: run length (> 5 s: the metric window is [5, 10] s).
-        substeps: physics substeps per period (default the simulator's, 2).
-        layout: the plant's joint layout, ``"multibody"`` (default) or ``"impulse"``
-            (every joint an impulse joint; ``crates/ahpf-sim/SPEED.md``).
+        substeps: physics substeps per period (default the layout's: 1 in layout A, 2 in C).
+        layout: the plant's joint layout, ``"impulse"`` (default, layout A: every joint an
+            impulse joint) or ``"multibody"`` (layout C), at its own default resolution
+            (``crates/ahpf-sim/SPEED.md``).
         bars: a name of :data:`BAR_NAMES` or ``{"name": ..., "bars": [{"metric", "max",
             "applies": "all"|"free"|"contact"}]}``.
         threads: local Rust threads (default every core).

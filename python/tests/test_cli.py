@@ -119,9 +119,9 @@ def test_run_json_prints_the_metrics(capsys, tmp_path):
 
 def test_run_layout_reaches_the_simulation(capsys):
     assert cli.main(["run", "--scenario", "s1", "--controller", "chpf", "--duration", "0.2",
-                     "--json", "--layout", "impulse"]) == 0
+                     "--json", "--layout", "multibody"]) == 0
     m = json.loads(capsys.readouterr().out.strip())
-    py = ahpf.Simulation("S1", "chpf", duration_s=0.2, layout="impulse").run().metrics
+    py = ahpf.Simulation("S1", "chpf", duration_s=0.2, layout="multibody").run().metrics
     assert metrics_without_wall(m) == metrics_without_wall(py)
     c = ahpf.Simulation("S1", "chpf", duration_s=0.2).run().metrics
     assert metrics_without_wall(m) != metrics_without_wall(c)

@@ -95,8 +95,8 @@ def test_success_rates_and_coverage_count_the_runs():
 
 def test_the_layout_option_reaches_the_plant():
     one = dict(seed=4, controllers=["ahpf"], scenarios=["S2"], duration_s=6.0, threads=1)
-    c = montecarlo.sweep(1, **one).rows()[0]
-    a = montecarlo.sweep(1, layout="impulse", **one).rows()[0]
+    a = montecarlo.sweep(1, **one).rows()[0]
+    c = montecarlo.sweep(1, layout="multibody", **one).rows()[0]
     assert c["tip_rms_mm"] != a["tip_rms_mm"]
     # The same draw: only the plant's numerical layout differs, not the physics.
     assert abs(a["tip_rms_mm"] - c["tip_rms_mm"]) < 0.1 * c["tip_rms_mm"]

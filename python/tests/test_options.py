@@ -91,6 +91,15 @@ def test_spec_keys_are_the_simulation_options():
     ahpf.sweep([{k: None for k in ahpf.SPEC_KEYS}])
 
 
+def test_a_layout_brings_its_own_resolution_unless_one_is_given():
+    c = ahpf.Simulation("S1", layout="multibody").info["options"]
+    assert (c["plant_layout"], c["substeps"], c["solver_iterations"]) == ("multibody", 2, 8)
+    c3 = ahpf.Simulation("S1", layout="multibody", substeps=3).info["options"]
+    assert (c3["substeps"], c3["solver_iterations"]) == (3, 8)
+    a = ahpf.Simulation("S1", layout="impulse", solver_iterations=30).info["options"]
+    assert (a["substeps"], a["solver_iterations"]) == (ahpf.DEFAULTS["substeps"], 30)
+
+
 def test_the_exported_defaults_are_what_a_run_uses():
     d = ahpf.DEFAULTS
     s = ahpf.Simulation("S2")
@@ -98,7 +107,7 @@ def test_the_exported_defaults_are_what_a_run_uses():
     opts = s.info["options"]
     assert opts["gains"] == d["gains"]
     assert opts["substeps"] == d["substeps"] and opts["solver_iterations"] == d["solver_iterations"]
-    assert opts["plant_layout"] == d["layout"] == "multibody"
+    assert opts["plant_layout"] == d["layout"] == "impulse"
     assert opts["dt_s"] == d["dt_s"]
     assert opts["plant_params"]["contact_stiffness_n_per_m"] == d["contact_stiffness_n_per_m"]
     assert s.scenario.blend_s == d["blend_s"]

@@ -101,7 +101,7 @@ impl McSettings {
             controllers,
             scenarios,
             duration_s: self.duration_s,
-            substeps: self.substeps.unwrap_or(d.substeps),
+            substeps: self.substeps,
             layout,
             bars,
             controller_knows_latency: self.controller_knows_latency,

@@ -5,26 +5,52 @@
 use ahpf_core::Config;
 pub use ahpf_core::Scheme;
 use ahpf_core::config::ConfigBuilder;
+
+use crate::plant::PlantConfig;
 pub use ahpf_core::config::Preset;
 
-/// The controller configuration the scenarios use by default: the core preset, and for a
-/// preset whose RLS runs the tare maneuver ([`ahpf_core::estimators::RlsConfig::tare`]) the
-/// simulator's wrench timing: its F/T reading is the mean over the last integration substep,
-/// i.e. delayed by half a substep against the vision twist
-/// ([`ahpf_core::estimators::RlsConfig::wrench_delay_s`], here for the default plant's
-/// substeps). The paper preset is left exactly as the core builds it.
+/// The controller configuration the scenarios use by default: the core preset, with the
+/// wrench timing of the default plant ([`WrenchTiming::HalfSubstep`] applied to
+/// [`PlantConfig::default`]). The paper preset is left exactly as the core builds it.
 pub fn default_controller_config(
     scheme: Scheme,
     preset: Preset,
 ) -> Result<Config<f64>, ahpf_core::ConfigError> {
     let config = ConfigBuilder::preset(preset, scheme).build()?;
-    if config.rls().tare.is_none() {
-        return Ok(config);
+    WrenchTiming::default().apply(config, &PlantConfig::default())
+}
+
+/// How a run sets the controller's wrist-wrench timing
+/// ([`ahpf_core::estimators::RlsConfig::wrench_delay_s`]) against the plant it runs on.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum WrenchTiming {
+    /// The simulator's: its F/T reading is the mean over the last integration substep, i.e.
+    /// delayed by half a substep (`dt_s / (2 substeps)`) against the vision twist. Set for a
+    /// configuration whose RLS runs the tare maneuver
+    /// ([`ahpf_core::estimators::RlsConfig::tare`]), from the plant the run actually uses, so
+    /// that changing the layout or the substeps keeps it right; other configurations are left
+    /// as they are.
+    #[default]
+    HalfSubstep,
+    /// The configuration's own value, whatever the plant (e.g. 0 to measure what the
+    /// compensation buys).
+    AsConfigured,
+}
+
+impl WrenchTiming {
+    /// `config` with this timing for `plant`.
+    pub fn apply(
+        self,
+        config: Config<f64>,
+        plant: &PlantConfig,
+    ) -> Result<Config<f64>, ahpf_core::ConfigError> {
+        if self == WrenchTiming::AsConfigured || config.rls().tare.is_none() {
+            return Ok(config);
+        }
+        let rls = ahpf_core::estimators::RlsConfig {
+            wrench_delay_s: plant.dt_s / (2.0 * plant.substeps as f64),
+            ..*config.rls()
+        };
+        ConfigBuilder { config }.rls(rls).build()
     }
-    let plant = crate::plant::PlantConfig::default();
-    let rls = ahpf_core::estimators::RlsConfig {
-        wrench_delay_s: plant.dt_s / (2.0 * plant.substeps as f64),
-        ..*config.rls()
-    };
-    ConfigBuilder::preset(preset, scheme).rls(rls).build()
 }

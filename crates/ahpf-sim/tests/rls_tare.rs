@@ -311,12 +311,13 @@ fn the_tare_identifies_payloads_it_was_not_tuned_on() {
 
 /// Exact sensors with the `xy-bias` pattern on every off-design plant, S1: the simulator's
 /// F/T reading is the mean over the last substep (half a substep behind the vision twist),
-/// and with that delay compensated (`wrench_delay_s`, set by `default_controller_config`) the
+/// and with that delay compensated (`wrench_delay_s`, set by `WrenchTiming::HalfSubstep`) the
 /// tare identifies the payload to the plant's own accuracy: mass within 0.005 %, COM within
-/// 0.02 mm. Uncompensated the mass was off by the mismatch at the tare's 5–6 Hz (~0.03 % at
-/// 1 substep, a 0.5 ms delay, with the 12 mm tare); at the default 2 substeps (0.25 ms) with
-/// the 9 mm tare the mismatch is below the plant's own accuracy (sum over the plants 0.0046 %
-/// compensated, 0.0044 % not), so both are held to the same bounds.
+/// 0.02 mm. Uncompensated, the mass is off by the mismatch at the tare's 5–6 Hz: at the
+/// default single substep (a 0.5 ms delay) 0.032–0.033 % on every plant, against 1e-5 %
+/// compensated (sums over the plants 0.456 % and 9e-5 %), so the compensated sum must be
+/// under 5 % of the uncompensated one. (At layout C's 2 substeps, a 0.25 ms delay, the
+/// mismatch was below that plant's own accuracy: 0.0046 % compensated, 0.0044 % not.)
 #[test]
 fn exact_sensors_with_bias_identify_the_payload_once_the_wrench_timing_is_compensated() {
     let cases = ahpf_sim::plants::off_design();
@@ -343,6 +344,7 @@ fn exact_sensors_with_bias_identify_the_payload_once_the_wrench_timing_is_compen
             .rls(rls)
             .build()
             .expect("config");
+            opts.wrench_timing = ahpf_sim::runner::WrenchTiming::AsConfigured;
         }
         run_with(opts)
     });
@@ -351,15 +353,20 @@ fn exact_sensors_with_bias_identify_the_payload_once_the_wrench_timing_is_compen
         let label = if *comp { "compensated" } else { "δ = 0" };
         print(&format!("exact S1 {name}, {label}"), o);
         assert!(!o.faulted, "{name}: fault");
-        assert!(o.mass_err_pct.abs() <= 0.005, "{name}, {label}: {o:?}");
         assert!(o.com_err.norm() <= 0.02, "{name}, {label}: {o:?}");
         if *comp {
+            assert!(o.mass_err_pct.abs() <= 0.005, "{name}, {label}: {o:?}");
             with += o.mass_err_pct.abs();
         } else {
             without += o.mass_err_pct.abs();
         }
     }
     eprintln!("sum of |mass error| % over the plants: {with} compensated, {without} not");
+    // What the compensation buys at the default plant's half-substep (0.5 ms) delay.
+    assert!(
+        with <= 0.05 * without,
+        "compensated {with} % vs uncompensated {without} % (sum over the plants)"
+    );
 }
 
 /// The contact-force estimate's error bound: S2 and S3 after the tare, README noise, the

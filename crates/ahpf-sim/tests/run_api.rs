@@ -77,3 +77,39 @@ fn a_failing_sink_ends_the_run_with_a_typed_error() {
         other => panic!("expected a sink error, got {other:?}"),
     }
 }
+
+/// Regression: the RLS's wrench delay (half a substep) was fixed from the default plant when
+/// the options were made, so `--substeps`, `--layout` or `opts.plant.substeps = …` afterwards
+/// left the controller compensating the wrong delay (layout A at 1 substep with options made
+/// for 2: the S1 mass identified 0.016 % off instead of 4.6e-6 %). The simulation now sets it
+/// from the plant it runs.
+#[test]
+fn wrench_delay_follows_the_plant_the_run_uses() {
+    use ahpf_sim::plant::PlantLayout;
+    use ahpf_sim::runner::{Preset, WrenchTiming};
+    let delay = |o: RunOptions| {
+        Simulation::new(o)
+            .expect("sim")
+            .options()
+            .config
+            .rls()
+            .wrench_delay_s
+    };
+    let dt = opts().plant.dt_s;
+    assert_eq!(delay(opts()), dt / (2.0 * opts().plant.substeps as f64));
+    let mut c = opts();
+    c.plant.set_layout(PlantLayout::MultibodyLoop);
+    assert_eq!(delay(c.clone()), dt / 4.0);
+    c.plant.substeps = 8;
+    assert_eq!(delay(c.clone()), dt / 16.0);
+    // As configured: the options' own value, whatever the plant.
+    let configured = c.config.rls().wrench_delay_s;
+    c.wrench_timing = WrenchTiming::AsConfigured;
+    assert_eq!(delay(c), configured);
+    // A configuration without the tare maneuver (the paper's) is left as the core builds it.
+    let paper = opts().with_gains(Preset::Paper).expect("paper");
+    let core = paper.config.rls().wrench_delay_s;
+    let mut p8 = paper;
+    p8.plant.substeps = 8;
+    assert_eq!(delay(p8), core);
+}

@@ -75,10 +75,12 @@ def _common(p: argparse.ArgumentParser, several: bool = False) -> None:
                         "shorter runs leave most metrics empty)")
     p.add_argument("--substeps", type=_positive_int, default=None, metavar="N",
                    help=f"physics substeps per {DEFAULTS['dt_s'] * 1e3:g} ms control period "
-                        f"(default: {DEFAULTS['substeps']})")
+                        f"(default: the layout's, {DEFAULTS['substeps']} in "
+                        f"{DEFAULTS['layout']})")
     p.add_argument("--layout", choices=("multibody", "impulse"), default=None,
-                   help=f"the plant's joint layout (default: {DEFAULTS['layout']}; impulse: every "
-                        "joint an impulse joint, cheaper, see crates/ahpf-sim/SPEED.md)")
+                   help=f"the plant's joint layout, at its own default resolution (default: "
+                        f"{DEFAULTS['layout']}: every joint an impulse joint; multibody: layout C, "
+                        "see crates/ahpf-sim/SPEED.md)")
     p.add_argument("--raw-step", action="store_true",
                    help="apply the trajectories' start offsets as a raw step at t = 0 "
                         f"(default: blended in over {DEFAULTS['blend_s']:g} s)")

@@ -7,19 +7,23 @@ import datetime
 import os
 from typing import Any, Dict, List
 
-from .. import __version__, markdown_table
+from .. import Simulation, __version__, markdown_table
 from ..trace import Trace
 from ._args import DEFAULTS, RUNS, _window
 
 
 def _settings_md(args: argparse.Namespace) -> List[str]:
     start = "raw step" if args.raw_step else f"blended in over {DEFAULTS['blend_s']:g} s"
+    # The plant resolution as a run resolves it (a layout brings its own default substeps and
+    # solver iterations).
+    plant = {k: v for k, v in (("substeps", args.substeps), ("layout", args.layout))
+             if v is not None}
+    o = Simulation("S1", duration_s=0.001, **plant).info["options"]
     return [
         f"- duration: {args.duration if args.duration is not None else DEFAULTS['duration_s']:g}"
         f" s per run; metric window {_window()} (estimates at the last sample)",
-        f"- substeps: {args.substeps if args.substeps is not None else DEFAULTS['substeps']} per "
-        f"{DEFAULTS['dt_s'] * 1e3:g} ms period, plant layout "
-        f"{args.layout if args.layout is not None else DEFAULTS['layout']}",
+        f"- plant layout {o['plant_layout']}: {o['substeps']} substeps × "
+        f"{o['solver_iterations']} solver iterations per {DEFAULTS['dt_s'] * 1e3:g} ms period",
         f"- start offsets: {start}",
         "- sensors: exact (no noise); plant: rapier2d-f64, penalty contact K_t = "
         f"{DEFAULTS['contact_stiffness_n_per_m'] / 1e3:g} kN/m",

@@ -58,7 +58,8 @@ def _sweep_parser(sub: Any) -> None:
                    help=f"run length, > {DEFAULTS['metric_window_s'][0]:g} s (default 10; the "
                         f"metric window is {_window()})")
     w.add_argument("--substeps", type=_positive_int, default=None, metavar="N",
-                   help=f"physics substeps per period (default {DEFAULTS['substeps']})")
+                   help=f"physics substeps per period (default: the layout's, "
+                        f"{DEFAULTS['substeps']} in {DEFAULTS['layout']})")
     w.add_argument("--layout", choices=("multibody", "impulse"), default=None,
                    help=f"the plant's joint layout (default {DEFAULTS['layout']})")
     w.add_argument("--ranges", default=None, metavar="FILE",

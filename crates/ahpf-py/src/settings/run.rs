@@ -265,11 +265,14 @@ pub struct RunSettings {
     pub limits: Option<LimitsDict>,
     /// See [`ControllerSettings::vision_filter`].
     pub vision_filter: Option<SecondsOrFalse>,
-    /// Physics substeps per control period, 1 to 1000 (default: the plant's, 2).
+    /// Physics substeps per control period, 1 to 1000 (default: the layout's, 1 in layout A,
+    /// 2 in layout C).
     pub substeps: Option<Count>,
-    /// Rapier solver iterations per substep, 1 to 100 (default: the plant's).
+    /// Rapier solver iterations per substep, 1 to 100 (default: the layout's, 24 in layout A,
+    /// 8 in layout C).
     pub solver_iterations: Option<Count>,
-    /// The plant's joint layout (default `"multibody"`).
+    /// The plant's joint layout (default `"impulse"`, layout A), at its own default resolution
+    /// unless `substeps` or `solver_iterations` say otherwise.
     pub layout: Option<LayoutName>,
     /// Control period, s, in (0, 0.1] (default 0.001).
     pub dt_s: Option<Real>,
@@ -329,14 +332,15 @@ impl RunSettings {
             lambda_td: self.lambda_td,
         }
         .build()?;
+        if let Some(LayoutName(layout)) = self.layout {
+            // At its own default resolution; `substeps` and `solver_iterations` override it.
+            opts.plant.set_layout(layout);
+        }
         if let Some(n) = self.substeps {
             opts.plant.substeps = count_in("substeps", n, 1, 1000)?;
         }
         if let Some(n) = self.solver_iterations {
             opts.plant.solver_iterations = count_in("solver_iterations", n, 1, 100)?;
-        }
-        if let Some(LayoutName(layout)) = self.layout {
-            opts.plant.layout = layout;
         }
         if let Some(Real(dt)) = self.dt_s {
             if !(dt.is_finite() && dt > 0.0 && dt <= 0.1) {

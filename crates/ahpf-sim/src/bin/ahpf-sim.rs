@@ -65,13 +65,16 @@ struct RunArgs {
     /// Controller gains.
     #[arg(long, value_enum, ignore_case = true, default_value_t = Preset::default())]
     gains: Preset,
-    /// Physics substeps per 1 ms control period, 1 to 1000 (default: the plant's, 2).
+    /// Physics substeps per 1 ms control period, 1 to 1000 (default: the layout's, 1 in
+    /// layout A, 2 in layout C).
     #[arg(long, value_name = "N", value_parser = parse_substeps)]
     substeps: Option<usize>,
-    /// rapier PGS iterations per substep, 1 to 100 (default: the plant's, 8).
+    /// rapier PGS iterations per substep, 1 to 100 (default: the layout's, 24 in layout A, 8
+    /// in layout C).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=100))]
     solver_iterations: Option<u16>,
-    /// Joint layout of the rapier plant (default: multibody, layout C).
+    /// Joint layout of the rapier plant (default: impulse, layout A), at its own default
+    /// resolution unless --substeps or --solver-iterations say otherwise.
     #[arg(long, value_enum)]
     layout: Option<PlantLayout>,
     /// Apply the trajectories' start offsets as a raw step at t = 0 (default: blended in
@@ -185,14 +188,15 @@ fn run_one(
     let mut opts = RunOptions::new(id, controller)
         .and_then(|o| o.with_gains(args.gains))
         .map_err(|e| e.to_string())?;
+    if let Some(layout) = args.layout {
+        // At its own default resolution; --substeps and --solver-iterations override it.
+        opts.plant.set_layout(layout);
+    }
     if let Some(n) = args.substeps {
         opts.plant.substeps = n;
     }
     if let Some(n) = args.solver_iterations {
         opts.plant.solver_iterations = usize::from(n);
-    }
-    if let Some(layout) = args.layout {
-        opts.plant.layout = layout;
     }
     if args.raw_step {
         opts.scenario.offset_start = OffsetStart::Step;

@@ -29,9 +29,11 @@ pub struct SweepOptions {
     /// Run length, s (default the scenario's 10 s). The metric window is `[5, 10]` s, so it
     /// must exceed 5 s; shorter runs than 10 s judge a shorter window (tests use 6 s).
     pub duration_s: f64,
-    /// Physics substeps per control period (default: the plant's, 2).
-    pub substeps: usize,
-    /// The plant's joint layout (default: the plant's, layout C).
+    /// Physics substeps per control period (default `None`: the layout's,
+    /// [`PlantLayout::default_resolution`]).
+    pub substeps: Option<usize>,
+    /// The plant's joint layout (default: the plant's, layout A), at its own default
+    /// resolution.
     pub layout: PlantLayout,
     /// The bars each run is judged against (default: issue 3's).
     pub bars: Bars,
@@ -48,7 +50,7 @@ impl Default for SweepOptions {
             controllers: vec![Scheme::Ahpf, Scheme::Chpf],
             scenarios: ScenarioId::ALL.to_vec(),
             duration_s: 10.0,
-            substeps: PlantConfig::default().substeps,
+            substeps: None,
             layout: PlantConfig::default().layout,
             bars: Bars::issue3(),
             controller_knows_latency: true,
@@ -98,8 +100,8 @@ impl SweepOptions {
                 self.duration_s, WINDOW_S.0, WINDOW_S.0
             ));
         }
-        if self.substeps == 0 || self.substeps > 64 {
-            return bad(format!("substeps {} must lie in 1..=64", self.substeps));
+        if let Some(n) = self.substeps.filter(|&n| n == 0 || n > 64) {
+            return bad(format!("substeps {n} must lie in 1..=64"));
         }
         if self.controllers.is_empty() || self.scenarios.is_empty() {
             return bad("controllers and scenarios must not be empty".into());
@@ -201,8 +203,10 @@ fn try_run(
 ) -> Result<(Metrics, Vec<Failure>, Option<Coverage>), RunError> {
     let mut o = RunOptions::new(id, c)?.with_gains(opts.gains)?;
     o.plant.params = draw.params();
-    o.plant.substeps = opts.substeps;
-    o.plant.layout = opts.layout;
+    o.plant.set_layout(opts.layout);
+    if let Some(n) = opts.substeps {
+        o.plant.substeps = n;
+    }
     o.sensors = draw.sensors();
     o.scenario.duration_s = opts.duration_s;
     if opts.controller_knows_latency {

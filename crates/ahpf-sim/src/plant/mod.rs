@@ -2,21 +2,25 @@
 //! touches a known environment through a penalty contact (`ahpf-planar.md` §1), simulated with
 //! rapier2d-f64.
 //!
-//! # Layout (why "C" by default)
-//! [`PlantConfig::layout`] selects how the chain is built. The default,
-//! [`PlantLayout::MultibodyLoop`] (`multibody.rs`): arm 1 and the object form one
-//! reduced-coordinate multibody (fixed root at the base, three revolute links, the object
-//! welded to link 3 by a multibody *fixed* joint); arm 2 is a second multibody; a single
-//! impulse fixed joint between the object and arm 2's link 3 closes the loop. This is layout C
-//! of `simulator-rapier.md`: layout B (free object, two impulse grasps on multibody links)
-//! silently ignores the object's angular inertia in rapier 0.36.1. Here the only loop
-//! multiplier is a generic (multibody) joint, whose impulses are the true constraint impulses.
+//! # Layouts
+//! [`PlantConfig::layout`] selects how the chain is built (`simulator-rapier.md`, "Joint
+//! layouts"). Layout B (free object, two impulse grasps on multibody links) silently ignores
+//! the object's angular inertia in rapier 0.36.1 and is not offered.
 //!
-//! [`PlantLayout::ImpulseJoints`] (`impulse.rs`) is layout A: the same bodies as plain rigid
-//! bodies, six revolute and two fixed (grasp) impulse joints. Its joint multipliers are
+//! [`PlantLayout::ImpulseJoints`] (`impulse.rs`), the default, is layout A: every body a plain
+//! rigid body, six revolute and two fixed (grasp) impulse joints. Its joint multipliers are
 //! Gram–Schmidt-orthogonalised by rapier; `impulse.rs` redoes that orthogonalisation to turn
 //! them into the grasp wrenches (both arms), and reads joint angles and rates from relative
-//! body angles and angular velocities. The stepping section below applies to both.
+//! body angles and angular velocities. It is the default because it is the cheaper of the two
+//! at equal accuracy: at 1 substep × 24 iterations it keeps every plant bar for 0.69× the
+//! instructions of layout C at 2 × 8 (`SPEED.md`).
+//!
+//! [`PlantLayout::MultibodyLoop`] (`multibody.rs`) is layout C: arm 1 and the object form one
+//! reduced-coordinate multibody (fixed root at the base, three revolute links, the object
+//! welded to link 3 by a multibody *fixed* joint); arm 2 is a second multibody; a single
+//! impulse fixed joint between the object and arm 2's link 3 closes the loop. Its only loop
+//! multiplier is a generic (multibody) joint, whose impulses are the true constraint impulses.
+//! The stepping section below applies to both.
 //!
 //! # Wrist wrenches (layout C)
 //! * Arm 2: the loop joint's last-substep impulse divided by the substep length and rotated
@@ -55,7 +59,9 @@ mod params;
 mod state;
 use impulse::ImpulseJoints;
 use multibody::MultibodyJoints;
-pub use params::{DEFAULT_SUBSTEPS, PlantConfig, PlantLayout, SystemParams};
+pub use params::{
+    DEFAULT_SOLVER_ITERATIONS, DEFAULT_SUBSTEPS, PlantConfig, PlantLayout, SystemParams,
+};
 pub use state::{PlantState, SimError};
 
 /// The joints of the chosen layout.

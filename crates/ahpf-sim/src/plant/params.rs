@@ -173,23 +173,30 @@ impl SystemParams {
     }
 }
 
-/// rapier pipeline steps per 1 ms control period by default (see [`PlantConfig::substeps`]
-/// for the accuracy and cost of each setting).
-pub const DEFAULT_SUBSTEPS: usize = 2;
+/// rapier pipeline steps per 1 ms control period by default, in the default layout
+/// ([`PlantLayout::ImpulseJoints`]; see [`PlantConfig::substeps`] for the accuracy and cost of
+/// each setting).
+pub const DEFAULT_SUBSTEPS: usize = 1;
+
+/// PGS iterations per substep by default, in the default layout (see
+/// [`PlantConfig::solver_iterations`]).
+pub const DEFAULT_SOLVER_ITERATIONS: usize = 24;
 
 /// How the closed chain is built from rapier joints (`simulator-rapier.md`, "Joint layouts").
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum PlantLayout {
-    /// Layout C (default): arm 1 and the object one reduced-coordinate multibody, arm 2 a
-    /// second one, a single impulse fixed joint closing the loop.
-    #[default]
+    /// Layout C: arm 1 and the object one reduced-coordinate multibody, arm 2 a second one, a
+    /// single impulse fixed joint closing the loop. Its default resolution is 2 × 8.
     #[cfg_attr(feature = "cli", value(name = "multibody", alias = "c"))]
     MultibodyLoop,
     /// Layout A: every body a plain rigid body, every joint an impulse joint (six revolute
     /// joints, two fixed grasps on the object). The grasp wrenches are read from the grasp
     /// joints' Gram–Schmidt-orthogonalised multipliers by redoing rapier's orthogonalisation
-    /// (`plant/impulse.rs`).
+    /// (`plant/impulse.rs`). The default: at its default resolution, 1 × 24, it keeps every
+    /// plant bar with 0.69× the instructions of layout C at 2 × 8, and its closed-loop
+    /// figures converge faster in the substep length (`SPEED.md`).
+    #[default]
     #[cfg_attr(feature = "cli", value(name = "impulse", alias = "a"))]
     ImpulseJoints,
 }
@@ -200,6 +207,18 @@ impl PlantLayout {
         match self {
             PlantLayout::MultibodyLoop => "multibody",
             PlantLayout::ImpulseJoints => "impulse",
+        }
+    }
+
+    /// The layout's default resolution, `(substeps, solver_iterations)`: the cheapest setting
+    /// that keeps every plant bar in this layout with margin (`SPEED.md`): layout C 2 × 8
+    /// (the default law's S1 tip bar needs the second substep), layout A 1 × 24 (a static
+    /// hold's wrenches need the iterations: 1.4e-2 / 1.4e-3 / 6.1e-4 N off at 8 / 16 / 24,
+    /// against `tests/plant_static.rs`'s 1e-3 N).
+    pub fn default_resolution(self) -> (usize, usize) {
+        match self {
+            PlantLayout::MultibodyLoop => (2, 8),
+            PlantLayout::ImpulseJoints => (DEFAULT_SUBSTEPS, DEFAULT_SOLVER_ITERATIONS),
         }
     }
 
@@ -222,29 +241,34 @@ pub struct PlantConfig {
     pub environment: Surface<f64>,
     /// Control period: one [`Plant::step`](super::Plant::step) advances this much, s (default 1e-3).
     pub dt_s: f64,
-    /// rapier pipeline steps per control period (default [`DEFAULT_SUBSTEPS`] = 2). The
-    /// integrator is first order in the substep length `h = dt_s/substeps`. Measured against
-    /// the independent closed-chain reference plant (`tests/reference_plant.rs`, 2 s of
-    /// joint-PD motion in contact with the flat and the disc surface and fast in free space,
-    /// worst of the three; table in `SPEED.md`), at 8 iterations: joints within 5.0e-4 /
-    /// 2.5e-4 / 1.3e-4 / 6.3e-5 rad and wrist wrenches within 0.061 / 0.030 / 0.015 / 0.0076
-    /// RMS at 1 / 2 / 4 / 8 substeps, against the bars 1e-3 rad and 0.1 (issue 3), for 90k /
-    /// 161k / 303k / 586k instructions per control period, controller included (callgrind,
-    /// first 2 s of S2). Every setting keeps those bars, but a closed-loop figure at the
-    /// 10 µm level is not yet converged at 1: the default law's S1 tip RMS reads 0.053 /
-    /// 0.028 / 0.017 / 0.0135 / 0.0127 mm at 1 / 2 / 4 / 8 / 16 substeps (measured
-    /// 2026-12-23). 2 is the cheapest setting under the default law's 0.05 mm S1 bar with
-    /// margin (it reads 2.2× the converged figure); use 4–8 where wrench accuracy or a
-    /// converged tip figure matters more than speed (the scenario tests judge their bars at
-    /// 4). [`PlantLayout::ImpulseJoints`] converges faster in this figure (0.022 mm at 1).
+    /// rapier pipeline steps per control period (default [`DEFAULT_SUBSTEPS`] = 1; layout C's
+    /// default is 2). The integrator is first order in the substep length
+    /// `h = dt_s/substeps`. Measured against the independent closed-chain reference plant
+    /// (`tests/reference_plant.rs`, 2 s of joint-PD motion in contact with the flat and the
+    /// disc surface and fast in free space, worst of the three; tables in `SPEED.md`), against
+    /// the bars 1e-3 rad and 0.1 RMS (issue 3):
+    /// * layout A at 24 iterations: joints within 5.3e-4 rad, wrist wrenches within 0.060 RMS
+    ///   at 1 substep (at 8 iterations: 5.3e-4 / 2.7e-4 / 1.3e-4 rad and 0.062 / 0.030 /
+    ///   0.015 RMS at 1 / 2 / 4 substeps), 113k instructions per control period, controller
+    ///   included (callgrind, S2, paper gains);
+    /// * layout C at 8 iterations: 5.0e-4 / 2.5e-4 / 1.3e-4 / 6.3e-5 rad and 0.061 / 0.030 /
+    ///   0.015 / 0.0076 RMS at 1 / 2 / 4 / 8 substeps, for 93k / 164k / 303k / 586k.
+    ///
+    /// Every setting keeps those bars, but a closed-loop figure at the 10 µm level converges
+    /// more slowly: the default law's S1 tip RMS reads 0.022 / 0.0145 / 0.0124 mm at 1 / 2 / 4
+    /// substeps in layout A and 0.053 / 0.028 / 0.017 / 0.0135 / 0.0127 mm at 1 / 2 / 4 / 8 /
+    /// 16 in layout C (measured 2026-12-23; converged about 0.0125 mm). Use 2–4 where wrench
+    /// accuracy or a converged tip figure matters more than speed.
     pub substeps: usize,
-    /// rapier PGS iterations per substep (`num_internal_pgs_iterations`, default 8). The loop
-    /// joint's three coupled rows converge with the iterations: at 1 substep the wrench error
-    /// against the reference was 0.16 / 0.081 / 0.062 / 0.061 RMS at 1 / 2 / 4 / 8 iterations
+    /// rapier PGS iterations per substep (`num_internal_pgs_iterations`, default
+    /// [`DEFAULT_SOLVER_ITERATIONS`] = 24; layout C's default is 8). Layout A's impulse joints
+    /// converge with the iterations, about 2k instructions each: a static hold's wrenches
+    /// are off by 4.9e-3 / 1.4e-3 / 6.1e-4 / 1.5e-4 / 6.1e-7 N at 8 / 16 / 24 / 32 / 64
+    /// (`tests/plant_static.rs` bar: 1e-3 N), while the joint and dynamic wrench errors do not
+    /// change from 8 on. In layout C only the loop joint's three rows iterate: at 1 substep
+    /// the wrench error was 0.16 / 0.081 / 0.062 / 0.061 RMS at 1 / 2 / 4 / 8 iterations
     /// (loop violation 1.2e-5 / 3.6e-6 / 1.6e-6 / 1.3e-6 m) for 83k / 84k / 86k / 90k
-    /// instructions per period, and a static hold's wrenches are off by 2.4e-3 N at 4
-    /// iterations (`tests/plant_static.rs` bar: 1e-3 N); at 4 substeps the sampled wrench
-    /// jitter was 0.42 / 0.047 / 0.011 N at 2 / 4 / 8 iterations.
+    /// instructions per period, and a static hold's wrenches are off by 2.4e-3 N at 4.
     pub solver_iterations: usize,
     /// rapier position-stabilization iterations per substep
     /// (`num_internal_stabilization_iterations`, 0 to 100, default 1 as in rapier). Measured at
@@ -252,12 +276,33 @@ pub struct PlantConfig {
     /// 5.2e-4 / 5.0e-4 / 5.1e-4 rad and the same wrench error (0.061) and loop violation
     /// (1.3e-6 m).
     pub stabilization_iterations: usize,
-    /// Warm-start the loop (impulse) joint from the previous substep's impulse
+    /// Warm-start the impulse joints from the previous substep's impulses
     /// (`warmstart_joints`, default `false` as in rapier; multibody joints are never
-    /// warm-started). Measured at 1 substep: no change at 2 or 8 iterations.
+    /// warm-started). Measured at 1 substep: no change at 2 or 8 iterations in layout C, and
+    /// in layout A the same static-hold errors at 8 and 16 iterations.
     pub warmstart_joints: bool,
-    /// The joint layout (default [`PlantLayout::MultibodyLoop`], layout C).
+    /// The joint layout (default [`PlantLayout::ImpulseJoints`], layout A).
     pub layout: PlantLayout,
+}
+
+impl PlantConfig {
+    /// The default configuration in `layout`, at that layout's default resolution
+    /// ([`PlantLayout::default_resolution`]).
+    pub fn for_layout(layout: PlantLayout) -> Self {
+        let mut cfg = PlantConfig::default();
+        cfg.set_layout(layout);
+        cfg
+    }
+
+    /// Switches to `layout` at that layout's default resolution (`substeps` and
+    /// `solver_iterations`), keeping every other setting. What `--layout` and `layout=` do
+    /// before an explicit substep or iteration count overrides the resolution.
+    pub fn set_layout(&mut self, layout: PlantLayout) {
+        let (substeps, solver_iterations) = layout.default_resolution();
+        self.layout = layout;
+        self.substeps = substeps;
+        self.solver_iterations = solver_iterations;
+    }
 }
 
 impl Default for PlantConfig {
@@ -267,10 +312,46 @@ impl Default for PlantConfig {
             environment: Surface::None,
             dt_s: 1e-3,
             substeps: DEFAULT_SUBSTEPS,
-            solver_iterations: 8,
+            solver_iterations: DEFAULT_SOLVER_ITERATIONS,
             stabilization_iterations: 1,
             warmstart_joints: false,
-            layout: PlantLayout::MultibodyLoop,
+            layout: PlantLayout::ImpulseJoints,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_default_is_the_default_layout_at_its_own_resolution() {
+        assert_eq!(
+            PlantConfig::default(),
+            PlantConfig::for_layout(PlantLayout::default())
+        );
+        assert_eq!(
+            PlantLayout::default().default_resolution(),
+            (DEFAULT_SUBSTEPS, DEFAULT_SOLVER_ITERATIONS)
+        );
+    }
+
+    #[test]
+    fn set_layout_changes_the_resolution_and_nothing_else() {
+        let mut cfg = PlantConfig {
+            dt_s: 2e-3,
+            environment: Surface::flat_from_line(0.0, 1.0, -0.1).expect("a line"),
+            stabilization_iterations: 3,
+            warmstart_joints: true,
+            ..PlantConfig::default()
+        };
+        let before = cfg.clone();
+        cfg.set_layout(PlantLayout::MultibodyLoop);
+        assert_eq!(
+            (cfg.layout, cfg.substeps, cfg.solver_iterations),
+            (PlantLayout::MultibodyLoop, 2, 8)
+        );
+        cfg.set_layout(PlantLayout::ImpulseJoints);
+        assert_eq!(cfg, before);
     }
 }

@@ -7,7 +7,7 @@ use ahpf_core::law::BoundTimes;
 use ahpf_core::{Controller, Diagnostics, Reference, State, StepError};
 use nalgebra::Vector3;
 
-pub use crate::presets::{Preset, Scheme, default_controller_config};
+pub use crate::presets::{Preset, Scheme, WrenchTiming, default_controller_config};
 
 mod options;
 mod sample;
@@ -51,7 +51,11 @@ fn v3(a: &[f64; 3]) -> Vector3<f64> {
 
 impl Simulation {
     /// Builds the plant, sensors and controller.
-    pub fn new(opts: RunOptions) -> Result<Self, RunError> {
+    pub fn new(mut opts: RunOptions) -> Result<Self, RunError> {
+        opts.config = opts
+            .wrench_timing
+            .apply(opts.config, &opts.plant)
+            .map_err(RunError::Config)?;
         let mut pc = opts.plant.clone();
         pc.environment = opts.scenario.surface();
         if let Some(r) = opts.retraction {

@@ -4,7 +4,7 @@
 use ahpf_core::law::BoundTimes;
 use ahpf_core::{Config, StepError};
 
-use super::{Preset, Scheme, default_controller_config};
+use super::{Preset, Scheme, WrenchTiming, default_controller_config};
 use crate::metrics::{ExtraMetrics, Metrics};
 use crate::plant::{PlantConfig, SimError};
 use crate::scenario::{Scenario, ScenarioId};
@@ -39,6 +39,9 @@ pub struct RunOptions {
     pub sensors: SensorConfig,
     /// Optional surface retraction.
     pub retraction: Option<Retraction>,
+    /// How [`Simulation::new`](super::Simulation::new) sets the controller's wrist-wrench
+    /// delay against [`Self::plant`] (default [`WrenchTiming::HalfSubstep`]: the plant's own).
+    pub wrench_timing: WrenchTiming,
 }
 
 impl RunOptions {
@@ -55,6 +58,7 @@ impl RunOptions {
             plant: PlantConfig::default(),
             sensors: SensorConfig::default(),
             retraction: None,
+            wrench_timing: WrenchTiming::default(),
         })
     }
 
