@@ -30,6 +30,15 @@ pub enum WrenchTiming {
     /// ([`ahpf_core::estimators::RlsConfig::tare`]), from the plant the run actually uses, so
     /// that changing the layout or the substeps keeps it right; other configurations are left
     /// as they are.
+    ///
+    /// Exact at one substep (the default), where the reading is the momentum change over the
+    /// same period the RLS's velocity difference spans: the default law's S1 mass comes out
+    /// 4.6e-6 % off (layout A; C 2.1e-6 %), against 0.033 % uncompensated. With more substeps
+    /// it is only a model: measured S1 mass errors for δ = 0 / h/4 / h/2 / dt/2 are, layout C at
+    /// 2 substeps, 3.4e-4 / 1.7e-5 / 3.1e-4 / 9.5e-4 %, at 4 substeps 7.8e-3 / 3.9e-3 (h/2) /
+    /// 1.3e-4 (h) / 8.1e-3 %; layout A at 2 and 4 substeps is closest at dt/2 (7e-5 and
+    /// 4e-5 %), with h/2 leaving 0.017 and 0.025 %: its last-substep wrench does not act as
+    /// the mean over that substep. Every figure is far below the 2 % the sweep's bars allow.
     #[default]
     HalfSubstep,
     /// The configuration's own value, whatever the plant (e.g. 0 to measure what the
