@@ -177,8 +177,13 @@ pub fn damped_pinv3_no_svd<T: RealField + Copy>(
         crate::all_finite(inv.as_slice()).then_some(inv)
     };
     // Step 1: Newton on p(μ) = ((μ − c₂)μ + c₁)μ − c₀ from 0; first iterate c₀/c₁.
+    // The first iterate is a lower bound of μ₃ and the undamped test is monotone in σ, so
+    // when it is *clearly* undamped σ₃ is too: the inverse, without Newton. Its exact
+    // test (an `exp`) is left to σ₃ itself below: where only that test would have passed
+    // here, it passes at σ₃ ≥ √(c₀/c₁) too and the result is the same inverse, so the
+    // damped common case pays one `exp` instead of two.
     let mut mu = c0 / c1;
-    if undamped(mu.sqrt(), d) {
+    if clearly_undamped(mu.sqrt(), d) {
         return inverse();
     }
     let mut converged = false;
@@ -307,6 +312,33 @@ mod tests {
             check(sigma, &Damping { lambda_max, epsilon })?;
             check(sigma as f32, &Damping { lambda_max: lambda_max as f32, epsilon: epsilon as f32 })?;
         }
+    }
+
+    /// Where only the exact test (not the shortcut) finds the first Newton iterate
+    /// undamped, σ₃ ≥ that iterate is undamped too: the result is still the plain inverse
+    /// `(cof J)ᵀ / det J`, bit for bit, now reached after Newton on σ₃ itself.
+    #[test]
+    fn first_iterate_in_the_exact_only_band_still_gives_the_inverse() {
+        let d = Damping {
+            lambda_max: 0.1,
+            epsilon: 0.05,
+        };
+        let (c, s) = (0.6f64, 0.8f64);
+        let rot = Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0);
+        let rot2 = Matrix3::new(1.0, 0.0, 0.0, 0.0, c, s, 0.0, -s, c);
+        let mut band = 0;
+        for k in 0..40 {
+            let sigma = 0.205 + 0.0003 * f64::from(k);
+            let j = rot * Matrix3::from_diagonal(&Vector3::new(10.0, 8.0, sigma)) * rot2;
+            let cof = cofactors(&j);
+            let det = det_from(&j, &cof);
+            let first = (det * det / cof.norm_squared()).sqrt();
+            if undamped_exact(first, &d).0 && !clearly_undamped(first, &d) {
+                band += 1;
+                assert_eq!(damped_pinv3_no_svd(&j, &d), Some(cof.transpose() / det));
+            }
+        }
+        assert!(band > 3, "{band} matrices in the band");
     }
 
     #[test]
