@@ -51,6 +51,38 @@ pub(crate) fn nan_probe<T: nalgebra::RealField + Copy>(v: &[T]) -> T {
     v.iter().fold(T::zero(), |acc, x| acc + (*x - *x))
 }
 
+/// `Σ_k Σ_i v_k,i` over the slices `parts`, in order: finite whenever every element is
+/// finite and the sum does not overflow, never finite when an element is NaN or `±∞` (a sum
+/// holding `±∞` is `±∞` or NaN, and NaN stays NaN). So a finite result proves every element
+/// finite, for one addition per element (`nan_probe`'s `x − x` costs a subtraction more,
+/// and a load); a non-finite one (also a finite overflow, ≳ 1e308 in f64) is decided by
+/// [`all_finite_parts`].
+#[inline(always)]
+pub(crate) fn sum_parts<T: nalgebra::RealField + Copy, const N: usize>(parts: &[&[T]; N]) -> T {
+    parts
+        .iter()
+        .fold(T::zero(), |acc, p| p.iter().fold(acc, |a, x| a + *x))
+}
+
+/// Every element of every slice finite: the exact test behind [`sum_parts`]'s fast path
+/// (the [`nan_probe`] sum, `0` exactly when all are finite).
+#[cold]
+#[inline(never)]
+pub(crate) fn all_finite_parts<T: nalgebra::RealField + Copy, const N: usize>(
+    parts: &[&[T]; N],
+) -> bool {
+    parts.iter().fold(T::zero(), |acc, p| acc + nan_probe(p)) == T::zero()
+}
+
+/// Every element of every slice finite: [`sum_parts`], and [`all_finite_parts`] only when
+/// the sum is not finite.
+#[inline(always)]
+pub(crate) fn parts_finite<T: nalgebra::RealField + Copy, const N: usize>(
+    parts: &[&[T]; N],
+) -> bool {
+    sum_parts(parts).is_finite() || all_finite_parts(parts)
+}
+
 pub use config::{Config, ConfigBuilder, Gains, Scheme};
 pub use error::{ConfigError, StepError};
 pub use law::{Controller, Diagnostics, State};
@@ -59,3 +91,44 @@ pub use types::{Command, Measurement, Reference};
 
 /// Standard gravity used by the paper's planar model, m/s² (acts along −y).
 pub const GRAVITY_M_PER_S2: f64 = 9.81;
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use proptest::prelude::*;
+
+    fn value() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            8 => -10.0f64..10.0,
+            1 => Just(f64::MAX),
+            1 => Just(-f64::MAX),
+            1 => Just(f64::INFINITY),
+            1 => Just(f64::NEG_INFINITY),
+            1 => Just(f64::NAN),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(5000))]
+        // The sum's fast path and its fallback decide exactly as the element-wise test:
+        // also for finite sums that overflow (`±f64::MAX` twice) and for `∞ − ∞`.
+        #[test]
+        fn parts_finite_is_the_element_wise_test(
+            a in prop::collection::vec(value(), 0..6),
+            b in prop::collection::vec(value(), 0..6),
+            c in prop::collection::vec(value(), 0..6),
+        ) {
+            let parts: [&[f64]; 3] = [&a, &b, &c];
+            let exact = parts.iter().all(|p| p.iter().all(|x| x.is_finite()));
+            prop_assert_eq!(parts_finite(&parts), exact);
+            prop_assert_eq!(all_finite_parts(&parts), exact);
+            if sum_parts(&parts).is_finite() {
+                prop_assert!(exact);
+            }
+            let a32: std::vec::Vec<f32> = a.iter().map(|x| *x as f32).collect();
+            let parts32: [&[f32]; 1] = [&a32];
+            prop_assert_eq!(parts_finite(&parts32), a32.iter().all(|x| x.is_finite()));
+        }
+    }
+}

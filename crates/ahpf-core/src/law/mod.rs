@@ -56,13 +56,6 @@ pub(crate) fn finite<T: RealField + Copy, const N: usize>(v: &SVector<T, N>) -> 
     crate::all_finite(a)
 }
 
-/// [`crate::nan_probe`] of a static vector: `0` when finite, NaN otherwise.
-#[inline(always)]
-pub(crate) fn probe<T: RealField + Copy, const N: usize>(v: &SVector<T, N>) -> T {
-    let [a] = &v.data.0;
-    crate::nan_probe(a)
-}
-
 #[inline]
 pub(crate) fn split<T: RealField + Copy>(v: &Vector6<T>) -> [Vector3<T>; 2] {
     [

@@ -21,7 +21,7 @@ use crate::types::{Command, Measurement, Reference};
 use super::internal::InternalBasis;
 use super::{
     AtBound, Controller, JOD_CENTRE_MAX_REL_STD, State, adaptation, contact_state, finite,
-    integrals, join, probe, reference, rt_jt, split, torque, xy,
+    integrals, join, reference, rt_jt, split, torque, xy,
 };
 
 impl<T: RealField + Copy> Controller<T> {
@@ -437,20 +437,26 @@ impl<T: RealField + Copy> Controller<T> {
             let c_len = inertial.tip_to_com_obj.norm();
             at_bound.com = c_len >= b.max_tip_to_com_m * T::from_subset(&(1.0 - 1e-9));
         }
-        // Every estimate the step leaves, and `q̈_r`, finite: one probe sum (`nan_probe`).
+        // Every estimate the step leaves, and `q̈_r`, finite: one sum (`crate::parts_finite`).
         let [f0, f1, f2] = &com_next.f_hat;
         let [v0, v1, v2] = &vision_next.pose;
-        let outputs = probe(&est_next.theta_k)
-            + probe(&est_next.theta_d[0])
-            + probe(&est_next.theta_d[1])
-            + probe(&est_next.theta_jod)
-            + probe(&est_next.theta_ft)
-            + probe(&est_next.theta_fi)
-            + probe(rls_next.theta())
-            + (probe(f0) + probe(f1) + probe(f2))
-            + (probe(v0) + probe(v1) + probe(v2))
-            + probe(&qdd_r);
-        if outputs != T::zero() {
+        let outputs: [&[T]; 14] = [
+            est_next.theta_k.as_slice(),
+            est_next.theta_d[0].as_slice(),
+            est_next.theta_d[1].as_slice(),
+            est_next.theta_jod.as_slice(),
+            est_next.theta_ft.as_slice(),
+            est_next.theta_fi.as_slice(),
+            rls_next.theta().as_slice(),
+            f0.as_slice(),
+            f1.as_slice(),
+            f2.as_slice(),
+            v0.as_slice(),
+            v1.as_slice(),
+            v2.as_slice(),
+            qdd_r.as_slice(),
+        ];
+        if !crate::parts_finite(&outputs) {
             return Err(StepError::NonFiniteOutput);
         }
 

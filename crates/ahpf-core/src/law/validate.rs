@@ -7,7 +7,7 @@ use crate::error::{Input, StepError};
 use crate::surface::Surface;
 use crate::types::{Measurement, Reference};
 
-use super::{Controller, finite, probe, xy};
+use super::{Controller, finite, xy};
 
 impl<T: RealField + Copy> Controller<T> {
     /// Checks every input against the configured limits.
@@ -19,30 +19,34 @@ impl<T: RealField + Copy> Controller<T> {
         if !(dt > T::zero() && dt <= lim.dt_max_s) {
             return Err(StepError::InvalidTimeStep);
         }
-        // Fast path: one sum over every input is 0 exactly when all are finite; only when it
-        // is not are the inputs tested one by one, to name the first non-finite one.
-        let scalars = crate::nan_probe(&[r.lambda_id, r.lambda_td]);
-        let surface = match r.surface {
-            Surface::None => T::zero(),
-            Surface::Flat { point, normal } => probe(&point) + probe(&normal),
-            Surface::Disc { centre, radius } => probe(&centre) + crate::nan_probe(&[radius]),
+        // Fast path: one sum over every input is finite only when all are
+        // (`crate::parts_finite`); only when it is not are the inputs tested one by one, to
+        // name the first non-finite one.
+        let scalars = [r.lambda_id, r.lambda_td];
+        let (s0, s1): (&[T], &[T]) = match &r.surface {
+            Surface::None => (&[], &[]),
+            Surface::Flat { point, normal } => (point.as_slice(), normal.as_slice()),
+            Surface::Disc { centre, radius } => (centre.as_slice(), core::slice::from_ref(radius)),
         };
-        let all = probe(&m.q)
-            + probe(&m.qd)
-            + probe(&m.x_e[0])
-            + probe(&m.x_e[1])
-            + probe(&m.xd_e[0])
-            + probe(&m.xd_e[1])
-            + probe(&m.x_t)
-            + probe(&m.xd_t)
-            + probe(&m.f_e[0])
-            + probe(&m.f_e[1])
-            + probe(&r.x_td)
-            + probe(&r.xd_td)
-            + probe(&r.xdd_td)
-            + scalars
-            + surface;
-        if all != T::zero() {
+        let inputs: [&[T]; 16] = [
+            m.q.as_slice(),
+            m.qd.as_slice(),
+            m.x_e[0].as_slice(),
+            m.x_e[1].as_slice(),
+            m.xd_e[0].as_slice(),
+            m.xd_e[1].as_slice(),
+            m.x_t.as_slice(),
+            m.xd_t.as_slice(),
+            m.f_e[0].as_slice(),
+            m.f_e[1].as_slice(),
+            r.x_td.as_slice(),
+            r.xd_td.as_slice(),
+            r.xdd_td.as_slice(),
+            &scalars,
+            s0,
+            s1,
+        ];
+        if !crate::sum_parts(&inputs).is_finite() {
             Self::name_non_finite(m, r)?;
         }
         if !r.surface.is_valid() {
