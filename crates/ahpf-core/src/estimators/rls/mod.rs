@@ -326,16 +326,18 @@ impl<T: RealField + Copy> RlsEstimator<T> {
     /// the residual scale (module doc). Never fails: a sample whose rows overflow restarts
     /// the filters, a row whose update would not be finite is skipped.
     pub fn update(&mut self, cfg: &RlsConfig<T>, s: &RlsSample<T>, gravity: T, dt: T) {
-        let prev = self.prev;
-        self.prev = Some(*s);
         self.bias_frame = cfg.bias_frame;
-        let Some(p) = prev else {
+        // The previous sample read in place and replaced once its rows are formed (nothing
+        // before reads `prev`): copying it out and `s` in first cost three copies of the
+        // 0.2 KB sample.
+        let Some(p_xd) = self.prev.as_ref().map(|p| p.xd_t) else {
+            self.prev = Some(*s);
             return;
         };
         let half = T::from_subset(&0.5);
         // Everything at the middle of the interval [t − dt, t].
-        let acc = (s.xd_t - p.xd_t) / dt;
-        let omega = (s.xd_t.z + p.xd_t.z) * half;
+        let acc = (s.xd_t - p_xd) / dt;
+        let omega = (s.xd_t.z + p_xd.z) * half;
         let (acc, alpha) = match cfg.excitation_snr {
             Some(snr) => {
                 let (gl, ga) = self.excitation_gate(cfg, snr, &acc, dt);
@@ -343,7 +345,12 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             }
             None => (acc, acc.z),
         };
-        let (rows, ys) = sample_rows(cfg, &p, s, &acc, omega, alpha, gravity, dt);
+        let (rows, ys) = match &self.prev {
+            Some(p) => sample_rows(cfg, p, s, &acc, omega, alpha, gravity, dt),
+            // Not reached: `prev` is `Some` above.
+            None => (Rows::zeros(), Vector3::zeros()),
+        };
+        self.prev = Some(*s);
         let contact = s.normal.is_some();
         // Same first-order low-pass on both sides, restarted when the row set changes.
         // A sample whose rows overflow (wild rates or a tiny dt) restarts the filters instead
