@@ -75,6 +75,19 @@ def test_reproduce_with_one_preset_writes_into_the_directory_itself(tmp_path):
     assert not list(tmp_path.glob("compare_*.png"))
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert len(metrics) == 6
+    md = (tmp_path / "metrics.md").read_text()
+    assert (f"- plant layout {ahpf.DEFAULTS['layout']}: 1 substep × "
+            f"{ahpf.DEFAULTS['solver_iterations']} solver iterations") in md
+
+
+def test_reproduce_reports_the_plant_resolution_a_layout_brings(tmp_path):
+    assert cli.main(["reproduce", "--out", str(tmp_path), "--gains", "paper", "--duration", "0.05",
+                     "--no-figures", "--quiet", "--layout", "multibody"]) == 0
+    md = (tmp_path / "metrics.md").read_text()
+    assert "- plant layout multibody: 2 substeps × 8 solver iterations" in md
+    info = ahpf.read_mcap(tmp_path / "S1_ahpf.mcap").info["options"]
+    assert (info["plant_layout"], info["substeps"], info["solver_iterations"]) == (
+        "multibody", 2, 8)
 
 
 def test_reproduced_traces_read_back_and_match_the_metrics(reproduced):

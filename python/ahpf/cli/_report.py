@@ -22,8 +22,9 @@ def _settings_md(args: argparse.Namespace) -> List[str]:
     return [
         f"- duration: {args.duration if args.duration is not None else DEFAULTS['duration_s']:g}"
         f" s per run; metric window {_window()} (estimates at the last sample)",
-        f"- plant layout {o['plant_layout']}: {o['substeps']} substeps × "
-        f"{o['solver_iterations']} solver iterations per {DEFAULTS['dt_s'] * 1e3:g} ms period",
+        f"- plant layout {o['plant_layout']}: {o['substeps']} substep"
+        f"{'' if o['substeps'] == 1 else 's'} × {o['solver_iterations']} solver iterations per "
+        f"{DEFAULTS['dt_s'] * 1e3:g} ms period",
         f"- start offsets: {start}",
         "- sensors: exact (no noise); plant: rapier2d-f64, penalty contact K_t = "
         f"{DEFAULTS['contact_stiffness_n_per_m'] / 1e3:g} kN/m",
