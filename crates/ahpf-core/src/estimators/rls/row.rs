@@ -17,9 +17,9 @@ impl<T: RealField + Copy> RlsEstimator<T> {
     // (31 in f32; callgrind, paper preset), from register pressure in the caller.
     #[inline(never)]
     pub(super) fn rls_row(&mut self, cfg: &RlsConfig<T>, h: &RlsTheta<T>, y: T) -> T {
-        let err = y - h.dot(&self.theta);
+        let err = y - dot(h, &self.theta);
         let ph = self.cov * h;
-        let r = h.dot(&ph);
+        let r = dot(h, &ph);
         if !(r.is_finite() && r > cfg.excitation_min && r > T::zero()) {
             return err;
         }
@@ -100,6 +100,23 @@ impl<T: RealField + Copy> RlsEstimator<T> {
 /// of order its prior, 1e-6 to 1e2) a row update cannot overflow in `f32` (3.4e38) nor `f64`
 /// and runs in place ([`RlsEstimator::rls_row`]).
 const IN_PLACE_LIMIT: f64 = 1.0e30;
+
+/// `hᵀv` summed in the order nalgebra's `dot` sums a 10-vector (eight lanes `i` and `i + 4`
+/// paired, then the last two in turn), but from the first products rather than from zeros:
+/// the same value (up to the sign of a zero result) with nine fewer additions, which the
+/// compiler must keep in nalgebra's form (`0 + x` is not `x` for `x = −0`).
+#[inline]
+pub(super) fn dot<T: RealField + Copy>(h: &RlsTheta<T>, v: &RlsTheta<T>) -> T {
+    let ([a], [b]) = (&h.data.0, &v.data.0);
+    let p = |i: usize| match (a.get(i), b.get(i)) {
+        (Some(x), Some(y)) => *x * *y,
+        _ => T::zero(),
+    };
+    (p(0) + p(4)) + (p(1) + p(5)) + (p(2) + p(6)) + (p(3) + p(7)) + p(8) + p(9)
+}
+
+// `dot` is written out for the ten parameters.
+const _: () = assert!(super::RLS_PARAMS == 10);
 
 /// `max |v_i|` (0 for an empty slice; a NaN entry is ignored by `max`, so callers test
 /// finiteness separately).

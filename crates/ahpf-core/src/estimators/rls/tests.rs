@@ -142,3 +142,27 @@ fn row_update_matches_the_recursion_written_out() {
         assert_eq!(est.cov, est.cov.transpose());
     }
 }
+
+/// The RLS's own 10-element dot product sums in nalgebra's order: the same bits on
+/// pseudo-random vectors with mixed signs and magnitudes.
+#[test]
+fn row_dot_matches_nalgebra_dot_bit_for_bit() {
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        let u = (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+        u * 10f64.powi(((seed >> 3) % 13) as i32 - 6)
+    };
+    for _ in 0..2000 {
+        let a = RlsTheta::<f64>::from_fn(|_, _| next());
+        let b = RlsTheta::<f64>::from_fn(|_, _| next());
+        assert_eq!(super::row::dot(&a, &b).to_bits(), a.dot(&b).to_bits());
+        let (a32, b32) = (a.cast::<f32>(), b.cast::<f32>());
+        assert_eq!(
+            super::row::dot(&a32, &b32).to_bits(),
+            a32.dot(&b32).to_bits()
+        );
+    }
+}
