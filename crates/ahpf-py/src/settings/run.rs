@@ -34,8 +34,8 @@ impl<'de> Deserialize<'de> for ScenarioName {
     }
 }
 
-/// `"multibody"` (layout C, the default) or `"impulse"` (layout A: every joint an impulse
-/// joint), case-insensitive (`crates/ahpf-sim/SPEED.md` compares them).
+/// `"impulse"` (layout A, the default: every joint an impulse joint) or `"multibody"` (layout
+/// C), case-insensitive (`crates/ahpf-sim/SPEED.md` compares them).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct LayoutName(pub PlantLayout);
 
