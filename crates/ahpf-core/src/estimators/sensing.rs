@@ -53,7 +53,7 @@ pub(crate) fn sensed<T: RealField + Copy>(
     };
     let fusion = fused(
         cfg,
-        &state.est,
+        state.est.get(),
         &state.grasp_bias,
         &state.wrench_fusion,
         m_raw,

@@ -156,7 +156,7 @@ pub fn adapt<T: RealField + Copy>(
     i0: &InitialEstimates<T>,
 ) -> (Estimates<T>, AtBound) {
     let mut next = *est;
-    let at = adapt_in_place(&mut next, inp, g, b, i0);
+    let at = adapt_into(est, &mut next, inp, g, b, i0);
     (next, at)
 }
 
@@ -168,29 +168,44 @@ pub fn adapt_in_place<T: RealField + Copy>(
     b: &ParamBounds<T>,
     i0: &InitialEstimates<T>,
 ) -> AtBound {
+    let cur = *est;
+    adapt_into(&cur, est, inp, g, b, i0)
+}
+
+/// [`adapt`] into `next`: every estimate of `next` is written, from `est` (no copy of `est`
+/// first; the law's step writes its spare estimates this way, so a failed step leaves the
+/// committed ones untouched without saving them).
+pub fn adapt_into<T: RealField + Copy>(
+    est: &Estimates<T>,
+    next: &mut Estimates<T>,
+    inp: &AdaptationInput<'_, T>,
+    g: &AdaptationGains<T>,
+    b: &ParamBounds<T>,
+    i0: &InitialEstimates<T>,
+) -> AtBound {
     let [l_d, l_jod, l_ft, l_fi, l_k] = g.l;
     let dt = g.dt_s;
     let leak = g.sigma * dt;
-    let next = est;
     let mut at = AtBound::default();
     let ss = super::split(inp.s);
     for a in 0..2 {
-        if let (Some(th), Some(y), Some(sa), Some(bd), Some(th0), Some(flag)) = (
+        if let (Some(out), Some(th), Some(y), Some(sa), Some(bd), Some(th0), Some(flag)) = (
             next.theta_d.get_mut(a),
+            est.theta_d.get(a),
             inp.y_d.get(a),
             ss.get(a),
             b.theta_d.get(a),
             i0.theta_d.get(a),
             at.theta_d.get_mut(a),
         ) {
-            (*th, *flag) = euler_projected(bd, th, &y.tr_mul(sa), l_d * dt, th0, leak, None);
+            (*out, *flag) = euler_projected(bd, th, &y.tr_mul(sa), l_d * dt, th0, leak, None);
         }
     }
     let s = inp.s;
     let centre = inp.jod_centre.as_ref().map(|c| (c, g.sigma_jod * dt));
     (next.theta_jod, at.theta_jod) = euler_projected(
         &b.theta_jod,
-        &next.theta_jod,
+        &est.theta_jod,
         &inp.y_jod.tr_mul(s),
         l_jod * dt,
         &i0.theta_jod,
@@ -201,7 +216,7 @@ pub fn adapt_in_place<T: RealField + Copy>(
         // −(g·k) = g·(−k) exactly.
         (next.theta_ft, at.theta_ft) = euler_projected(
             &b.theta_ft,
-            &next.theta_ft,
+            &est.theta_ft,
             &y.tr_mul(s),
             -(l_ft * lam_t * dt),
             &i0.theta_ft,
@@ -209,12 +224,13 @@ pub fn adapt_in_place<T: RealField + Copy>(
             None,
         );
     } else {
-        at.theta_ft = project(&b.theta_ft, &next.theta_ft).1;
+        next.theta_ft = est.theta_ft;
+        at.theta_ft = project(&b.theta_ft, &est.theta_ft).1;
     }
     let (y_fi, lam_i) = inp.y_fi;
     (next.theta_fi, at.theta_fi) = euler_projected(
         &b.theta_fi,
-        &next.theta_fi,
+        &est.theta_fi,
         &y_fi.tr_mul(s),
         l_fi * lam_i * dt,
         &i0.theta_fi,
@@ -226,7 +242,7 @@ pub fn adapt_in_place<T: RealField + Copy>(
     let [kv1, kv2] = inp.kin_error;
     let dk = super::join(&(y_k1.transpose() * kv1), &(y_k2.transpose() * kv2)) * (two * l_k * dt);
     // θ_k − dk − (θ_k − θ_k(0))·leak, element by element.
-    let mut v = next.theta_k;
+    let mut v = est.theta_k;
     for ((x, d), t0) in arr_mut(&mut v)
         .iter_mut()
         .zip(arr(&dk))

@@ -68,6 +68,8 @@ pub(super) struct Outcome<T: RealField + Copy> {
     pub(super) jpinv: [Matrix3<T>; 2],
     /// The tangent projector (identity when unused).
     pub(super) projector: Matrix3<T>,
+    /// The adaptation wrote the spare estimates (AHPF): committed with the step.
+    pub(super) adapted: bool,
     /// Step, s.
     pub(super) dt: T,
 }
@@ -105,6 +107,7 @@ impl<T: RealField + Copy> Outcome<T> {
             approach_m,
             jpinv,
             projector,
+            adapted,
             dt,
         } = self;
         let zero = T::zero();
@@ -146,6 +149,9 @@ impl<T: RealField + Copy> Outcome<T> {
             rt_jt: c,
             at_bound,
         };
+        if adapted {
+            state.est.commit();
+        }
         state.com = com_next;
         state.vision = vision_next;
         if let Some(ring) = wrench_delay {

@@ -115,13 +115,13 @@ impl<T: RealField + Copy> Controller<T> {
         let i = &self.config.initial;
         let z3 = Vector3::zeros();
         State {
-            est: Estimates {
+            est: state::Buffered::new(Estimates {
                 theta_k: i.theta_k,
                 theta_d: i.theta_d,
                 theta_jod: i.theta_jod,
                 theta_ft: i.theta_ft,
                 theta_fi: i.theta_fi,
-            },
+            }),
             com: ComEstimator::new(i.com_f_hat),
             rls: RlsEstimator::new(&self.config.rls, &i.inertial),
             vision: VisionFilter::default(),
@@ -176,15 +176,16 @@ impl<T: RealField + Copy> Controller<T> {
         lambda_id: &Vector3<T>,
         dt: T,
     ) -> Result<Command<T>, StepError> {
-        // The RLS is updated in place early in the step (everything after it reads it), the
-        // adaptive estimates late; a step that fails after either puts the saved copies back,
-        // so an error leaves `state` as it was. (One copy of each instead of building,
-        // returning and committing a candidate: three; the RLS state is ~0.8 KB.)
-        let saved = (state.rls, state.est);
+        // The RLS is updated in place early in the step (everything after it reads it); a
+        // step that fails after it puts the saved copy back, so an error leaves `state` as it
+        // was. (One copy instead of building, returning and committing a candidate: three.)
+        // The adaptive estimates are written into their spare (`state::Buffered`), committed
+        // only by a successful step.
+        let saved = state.rls;
         let out = self.run_step(state, m_raw, r, lambda_id, dt);
         match &out {
             Err(_) => {
-                (state.rls, state.est) = saved;
+                state.rls = saved;
                 // The step's scratch is empty between steps.
                 state.pending_fusion = None;
                 state.step_trig = None;

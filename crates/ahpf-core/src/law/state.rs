@@ -149,10 +149,72 @@ impl<T: RealField + Copy> BoundTimes<T> {
     }
 }
 
+/// A committed value and a spare that a step writes in full; the step's success commits the
+/// spare by flipping an index. A failed step leaves the committed value as it was without
+/// saving a copy of it first (which cost a 0.4 KB copy per step for the estimates).
+/// Equality and `Debug` see only the committed value.
+#[derive(Clone, Copy)]
+pub(crate) struct Buffered<X> {
+    bufs: [X; 2],
+    /// `true`: `bufs[1]` is the committed value.
+    second: bool,
+}
+
+impl<X: Copy> Buffered<X> {
+    /// `x` committed (and as the spare).
+    pub(crate) fn new(x: X) -> Self {
+        Self {
+            bufs: [x, x],
+            second: false,
+        }
+    }
+
+    /// The committed value.
+    #[inline(always)]
+    pub(crate) fn get(&self) -> &X {
+        let [a, b] = &self.bufs;
+        if self.second { b } else { a }
+    }
+
+    /// The spare (what the step in progress wrote).
+    #[inline(always)]
+    pub(crate) fn spare(&self) -> &X {
+        let [a, b] = &self.bufs;
+        if self.second { a } else { b }
+    }
+
+    /// The committed value and the spare, to be written in full.
+    #[inline(always)]
+    pub(crate) fn split(&mut self) -> (&X, &mut X) {
+        let [a, b] = &mut self.bufs;
+        if self.second { (b, a) } else { (a, b) }
+    }
+
+    /// The spare becomes the committed value.
+    #[inline(always)]
+    pub(crate) fn commit(&mut self) {
+        self.second = !self.second;
+    }
+}
+
+impl<X: Copy + PartialEq> PartialEq for Buffered<X> {
+    fn eq(&self, o: &Self) -> bool {
+        self.get() == o.get()
+    }
+}
+
+impl<X: Copy + core::fmt::Debug> core::fmt::Debug for Buffered<X> {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        self.get().fmt(f)
+    }
+}
+
 /// The controller's mutable state: estimates, estimator states, force integrals.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct State<T: RealField + Copy> {
-    pub(crate) est: Estimates<T>,
+    /// The adaptive estimates; a step adapts into the spare (`adaptation::adapt_into`) and
+    /// commits it on success.
+    pub(crate) est: Buffered<Estimates<T>>,
     pub(crate) com: ComEstimator<T>,
     pub(crate) rls: RlsEstimator<T>,
     pub(crate) vision: VisionFilter<T>,
@@ -176,7 +238,7 @@ pub struct State<T: RealField + Copy> {
 impl<T: RealField + Copy> State<T> {
     /// Every adaptive estimate.
     pub fn estimates(&self) -> &Estimates<T> {
-        &self.est
+        self.est.get()
     }
     /// The joint-torque identification of the grasp-line F/T bias (at its prior unless
     /// [`crate::Config::grasp_bias`] is on).

@@ -106,6 +106,7 @@ impl<T: RealField + Copy> Controller<T> {
             ContactMass::Identified => mass_rls,
             ContactMass::Adaptive => state
                 .est
+                .get()
                 .theta_jod
                 .get(0)
                 .copied()
@@ -212,7 +213,7 @@ impl<T: RealField + Copy> Controller<T> {
         if cfg.grasp_bias.is_some() {
             state.step_trig = Some(trig);
         }
-        let jhat = cfg.arm.jacobian_with(&trig, &state.est.theta_k);
+        let jhat = cfg.arm.jacobian_with(&trig, &state.est.get().theta_k);
         let jpinv = [
             damped_pinv3(&jhat[0], &g.damping).map_err(|_| StepError::PseudoinverseFailed(0))?,
             damped_pinv3(&jhat[1], &g.damping).map_err(|_| StepError::PseudoinverseFailed(1))?,
@@ -337,7 +338,7 @@ impl<T: RealField + Copy> Controller<T> {
         };
 
         // Torque (eq. 44, internal-force term once).
-        let est = &state.est;
+        let est = state.est.get();
         let c_tau = if force_on { c } else { Vector3::zeros() };
         let dl_t_tau = if force_on { dl_t } else { zero };
         let internal_e = if columns == 1 {
@@ -427,11 +428,17 @@ impl<T: RealField + Copy> Controller<T> {
                 sigma_jod: g.sigma_jod,
                 dt_s: dt,
             };
-            adaptation::adapt_in_place(&mut state.est, &inp, &gains, b, &cfg.initial)
+            let (cur, next) = state.est.split();
+            adaptation::adapt_into(cur, next, &inp, &gains, b, &cfg.initial)
         } else {
             AtBound::default()
         };
-        let est_next = &state.est;
+        // The adapted estimates are the spare until the commit.
+        let est_next = if adaptive {
+            state.est.spare()
+        } else {
+            state.est.get()
+        };
         if cfg.runs_rls() {
             at_bound.mass = !(inertial.mass_kg > mlo && inertial.mass_kg < mhi);
             let c_len = inertial.tip_to_com_obj.norm();
@@ -488,6 +495,7 @@ impl<T: RealField + Copy> Controller<T> {
             approach_m,
             jpinv,
             projector,
+            adapted: adaptive,
             dt,
         }
         .commit(state))
