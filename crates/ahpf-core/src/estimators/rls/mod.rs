@@ -354,13 +354,10 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         let contact = s.normal.is_some();
         // Same first-order low-pass on both sides, restarted when the row set changes.
         // A sample whose rows overflow (wild rates or a tiny dt) restarts the filters instead
-        // of leaving a non-finite state.
-        let finite =
-            |m: &Rows<T>, v: &Vector3<T>| all_finite(m.as_slice()) && all_finite(v.as_slice());
-        if !finite(&rows, &ys) {
-            self.restart_filters();
-            return;
-        }
+        // of leaving a non-finite state. One test, of the filters after the update: a
+        // non-finite row makes its filtered row non-finite too (`f + (r − f)k` with
+        // `k = dt/(τ + dt) > 0` is `±∞` or NaN for `r = ±∞`, NaN; a restart copies `r`), so
+        // testing the rows first as well (30 more elements) decided nothing more.
         if self.filter_mode == Some(contact) {
             let k = dt / (cfg.filter_tau_s + dt);
             for (f, r) in self.h_filt.as_mut_slice().iter_mut().zip(rows.as_slice()) {
@@ -374,7 +371,7 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             self.filter_mode = Some(contact);
             self.since_restart_s = T::zero();
         }
-        if !finite(&self.h_filt, &self.y_filt) {
+        if !(all_finite(self.h_filt.as_slice()) && all_finite(self.y_filt.as_slice())) {
             self.restart_filters();
             return;
         }

@@ -166,3 +166,58 @@ fn row_dot_matches_nalgebra_dot_bit_for_bit() {
         );
     }
 }
+
+/// Regression test for the single finiteness test of the row filters (`update`): a sample
+/// whose rows overflow (a twist of 1e308 m/s: its finite difference is ±∞) or hold NaN must
+/// restart the filters and leave `θ`, `P` and the scale as they were, in free space and in
+/// contact, and the next good samples must start the filters again from their own rows.
+#[test]
+fn overflowing_or_nan_rows_restart_the_filters_and_touch_nothing_else() {
+    let cfg = RlsConfig::standard();
+    let guess = InertialEstimate {
+        mass_kg: 1.0,
+        tip_to_com_obj: Vector2::new(0.0, 0.1),
+        inertia_kgm2: 0.02,
+    };
+    let all: std::vec::Vec<RlsSample<f64>> = samples(4000).collect();
+    for (at, bad) in [
+        (1500usize, 1e308),
+        (1500, f64::NAN),
+        (3500, -1e308),
+        (3500, f64::NAN),
+    ] {
+        let mut est = RlsEstimator::new(&cfg, &guess);
+        for s in &all[..at] {
+            est.update(&cfg, s, 9.81, 1e-3);
+        }
+        assert!(est.filter_mode.is_some() && est.since_restart_s > 0.0);
+        let before = est;
+        let mut wild = all[at];
+        wild.xd_t.x = bad;
+        est.update(&cfg, &wild, 9.81, 1e-3);
+        assert_eq!(
+            est.filter_mode, None,
+            "at {at}, {bad}: filters not restarted"
+        );
+        assert_eq!(est.since_restart_s, 0.0);
+        assert!(
+            est.h_filt
+                .iter()
+                .chain(est.y_filt.iter())
+                .all(|x| *x == 0.0)
+        );
+        assert_eq!(
+            (est.theta, est.cov),
+            (before.theta, before.cov),
+            "at {at}, {bad}"
+        );
+        assert_eq!(est.scale, before.scale, "at {at}, {bad}");
+        // The wild sample's twist is the next interval's start: one more restart, then the
+        // filters run again from the good samples' rows.
+        for s in &all[at + 1..at + 3] {
+            est.update(&cfg, s, 9.81, 1e-3);
+        }
+        assert_eq!(est.filter_mode, Some(all[at + 2].normal.is_some()));
+        assert!(est.h_filt.iter().all(|x| x.is_finite()) && est.h_filt.iter().any(|x| *x != 0.0));
+    }
+}
