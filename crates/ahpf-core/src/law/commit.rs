@@ -152,6 +152,7 @@ impl<T: RealField + Copy> Outcome<T> {
         if adapted {
             state.est.commit();
         }
+        state.rls.commit();
         state.com = com_next;
         state.vision = vision_next;
         if let Some(ring) = wrench_delay {

@@ -123,7 +123,7 @@ impl<T: RealField + Copy> Controller<T> {
                 theta_fi: i.theta_fi,
             }),
             com: ComEstimator::new(i.com_f_hat),
-            rls: RlsEstimator::new(&self.config.rls, &i.inertial),
+            rls: state::Buffered::new(RlsEstimator::new(&self.config.rls, &i.inertial)),
             vision: VisionFilter::default(),
             wrench_delay: Default::default(),
             wrench_fusion: Default::default(),
@@ -176,16 +176,12 @@ impl<T: RealField + Copy> Controller<T> {
         lambda_id: &Vector3<T>,
         dt: T,
     ) -> Result<Command<T>, StepError> {
-        // The RLS is updated in place early in the step (everything after it reads it); a
-        // step that fails after it puts the saved copy back, so an error leaves `state` as it
-        // was. (One copy instead of building, returning and committing a candidate: three.)
-        // The adaptive estimates are written into their spare (`state::Buffered`), committed
-        // only by a successful step.
-        let saved = state.rls;
+        // The RLS and the adaptive estimates are written into their spares
+        // (`state::Buffered`) and committed only by a successful step, so an error leaves
+        // `state` as it was without saving anything first.
         let out = self.run_step(state, m_raw, r, lambda_id, dt);
         match &out {
             Err(_) => {
-                state.rls = saved;
                 // The step's scratch is empty between steps.
                 state.pending_fusion = None;
                 state.step_trig = None;
@@ -201,7 +197,7 @@ impl<T: RealField + Copy> Controller<T> {
                 if let Some(trig) = state.step_trig.take() {
                     crate::estimators::sensing::commit_grasp_bias(
                         &self.config,
-                        &state.rls,
+                        state.rls.get(),
                         &mut state.grasp_bias,
                         &trig,
                         m_raw,

@@ -12,8 +12,8 @@ use crate::types::Measurement;
 use super::{Controller, State};
 
 impl<T: RealField + Copy> Controller<T> {
-    /// Updates the RLS in `state` in place with this sample and projects its report onto the
-    /// configured bounds (the caller puts the saved RLS back if the step fails). `ring` is the
+    /// Updates the RLS of `state` with this sample into its spare and projects its report
+    /// onto the configured bounds (the step's commit makes the spare current). `ring` is the
     /// wrench ring after this sample, `None` without a delayed camera (the caller keeps and
     /// commits it: returning the 0.5 KB `Option` from here cost a copy every step).
     #[allow(clippy::too_many_arguments)]
@@ -52,9 +52,18 @@ impl<T: RealField + Copy> Controller<T> {
                 f_e: f_rls,
                 normal: surf.and_then(|s| cfg.rls.contact_normal(Some(s.normal), s.penetration_m)),
             };
-            state.rls.update(&cfg.rls, &sample, gravity, dt);
+            let (cur, next) = state.rls.split();
+            cur.update_into(next, &cfg.rls, &sample, gravity, dt);
+        } else {
+            // Not identified: only the reporting bounds are set (as the initial state's).
+            let (cur, next) = state.rls.split();
+            *next = *cur;
         }
         let (mlo, mhi) = cfg.bounds.mass_kg;
-        state.rls.project(mlo, mhi, cfg.bounds.max_tip_to_com_m);
+        state
+            .rls
+            .split()
+            .1
+            .project(mlo, mhi, cfg.bounds.max_tip_to_com_m);
     }
 }

@@ -151,7 +151,7 @@ impl<T: RealField + Copy> BoundTimes<T> {
 
 /// A committed value and a spare that a step writes in full; the step's success commits the
 /// spare by flipping an index. A failed step leaves the committed value as it was without
-/// saving a copy of it first (which cost a 0.4 KB copy per step for the estimates).
+/// saving a copy of it first (a 0.4 KB copy per step for the estimates, 1.5 KB for the RLS).
 /// Equality and `Debug` see only the committed value.
 #[derive(Clone, Copy)]
 pub(crate) struct Buffered<X> {
@@ -216,7 +216,9 @@ pub struct State<T: RealField + Copy> {
     /// commits it on success.
     pub(crate) est: Buffered<Estimates<T>>,
     pub(crate) com: ComEstimator<T>,
-    pub(crate) rls: RlsEstimator<T>,
+    /// The RLS identification; a step updates the spare (`RlsEstimator::update_into`) and
+    /// commits it on success.
+    pub(crate) rls: Buffered<RlsEstimator<T>>,
     pub(crate) vision: VisionFilter<T>,
     pub(crate) wrench_delay: crate::estimators::latency::WrenchDelay<T>,
     pub(crate) wrench_fusion: crate::estimators::WrenchFusion<T>,
@@ -255,7 +257,7 @@ impl<T: RealField + Copy> State<T> {
     }
     /// The RLS identification state.
     pub fn rls(&self) -> &RlsEstimator<T> {
-        &self.rls
+        self.rls.get()
     }
     /// Time each estimate has spent at a projection bound since the start, s.
     pub fn bound_times_s(&self) -> &BoundTimes<T> {

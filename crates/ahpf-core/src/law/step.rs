@@ -94,7 +94,8 @@ impl<T: RealField + Copy> Controller<T> {
         let wrench_delay =
             (cfg.vision_latency_s > zero).then(|| state.wrench_delay.pushed(&m_raw.f_e));
         self.identify(state, m_raw, wrench_delay.as_ref(), x_t, p1, p2, surf, dt);
-        let rls_next = &state.rls;
+        // The updated RLS is the spare until the commit.
+        let rls_next = state.rls.spare();
         let (mlo, mhi) = cfg.bounds.mass_kg;
         let inertial = rls_next.estimate();
         let mass_rls = inertial.mass_kg.max(mlo).min(mhi);

@@ -326,31 +326,75 @@ impl<T: RealField + Copy> RlsEstimator<T> {
     /// the residual scale (module doc). Never fails: a sample whose rows overflow restarts
     /// the filters, a row whose update would not be finite is skipped.
     pub fn update(&mut self, cfg: &RlsConfig<T>, s: &RlsSample<T>, gravity: T, dt: T) {
-        self.bias_frame = cfg.bias_frame;
-        // The previous sample read in place and replaced once its rows are formed (nothing
-        // before reads `prev`): copying it out and `s` in first cost three copies of the
-        // 0.2 KB sample.
-        let Some(p_xd) = self.prev.as_ref().map(|p| p.xd_t) else {
-            self.prev = Some(*s);
+        let cur = *self;
+        cur.update_into(self, cfg, s, gravity, dt);
+    }
+
+    /// [`Self::update`] out of place: `next` becomes the state after the sample `s`, every
+    /// field written from `self`'s (what `next` held before is never read). The law's step
+    /// updates its spare RLS this way (`law::State`), so that a failed step leaves the
+    /// committed one untouched without saving a copy of it first: the covariance `P` is
+    /// written by the first row applied (read from `self`, written to `next`, as cheap as in
+    /// place) and copied only when no row is applied; the row filters are updated from
+    /// `self`'s into `next`'s. The result is [`Self::update`]'s, bit for bit.
+    pub fn update_into(
+        &self,
+        next: &mut Self,
+        cfg: &RlsConfig<T>,
+        s: &RlsSample<T>,
+        gravity: T,
+        dt: T,
+    ) {
+        // The prior sample: the first sample only records itself.
+        let Some(p) = self.prev.as_ref() else {
+            *next = *self;
+            next.bias_frame = cfg.bias_frame;
+            next.prev = Some(*s);
             return;
         };
+        // Every field but `P`, the row filters and the previous sample (written below).
+        let Self {
+            theta,
+            cov: _,
+            cov_abs_bound,
+            prior_mean,
+            prior_var,
+            prev: _,
+            h_filt: _,
+            y_filt,
+            filter_mode,
+            since_restart_s,
+            scale,
+            acc_filt,
+            acc_ms,
+            bias_frame: _,
+            bounds,
+        } = *self;
+        next.theta = theta;
+        next.cov_abs_bound = cov_abs_bound;
+        next.prior_mean = prior_mean;
+        next.prior_var = prior_var;
+        next.y_filt = y_filt;
+        next.filter_mode = filter_mode;
+        next.since_restart_s = since_restart_s;
+        next.scale = scale;
+        next.acc_filt = acc_filt;
+        next.acc_ms = acc_ms;
+        next.bias_frame = cfg.bias_frame;
+        next.bounds = bounds;
         let half = T::from_subset(&0.5);
         // Everything at the middle of the interval [t − dt, t].
-        let acc = (s.xd_t - p_xd) / dt;
-        let omega = (s.xd_t.z + p_xd.z) * half;
+        let acc = (s.xd_t - p.xd_t) / dt;
+        let omega = (s.xd_t.z + p.xd_t.z) * half;
         let (acc, alpha) = match cfg.excitation_snr {
             Some(snr) => {
-                let (gl, ga) = self.excitation_gate(cfg, snr, &acc, dt);
+                let (gl, ga) = next.excitation_gate(cfg, snr, &acc, dt);
                 (acc * gl, acc.z * ga)
             }
             None => (acc, acc.z),
         };
-        let (rows, ys) = match &self.prev {
-            Some(p) => sample_rows(cfg, p, s, &acc, omega, alpha, gravity, dt),
-            // Not reached: `prev` is `Some` above.
-            None => (Rows::zeros(), Vector3::zeros()),
-        };
-        self.prev = Some(*s);
+        let (rows, ys) = sample_rows(cfg, p, s, &acc, omega, alpha, gravity, dt);
+        next.prev = Some(*s);
         let contact = s.normal.is_some();
         // Same first-order low-pass on both sides, restarted when the row set changes.
         // A sample whose rows overflow (wild rates or a tiny dt) restarts the filters instead
@@ -358,40 +402,56 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         // non-finite row makes its filtered row non-finite too (`f + (r − f)k` with
         // `k = dt/(τ + dt) > 0` is `±∞` or NaN for `r = ±∞`, NaN; a restart copies `r`), so
         // testing the rows first as well (30 more elements) decided nothing more.
-        if self.filter_mode == Some(contact) {
+        if filter_mode == Some(contact) {
             let k = dt / (cfg.filter_tau_s + dt);
-            for (f, r) in self.h_filt.as_mut_slice().iter_mut().zip(rows.as_slice()) {
-                *f += (*r - *f) * k;
+            for ((n, f), r) in next
+                .h_filt
+                .as_mut_slice()
+                .iter_mut()
+                .zip(self.h_filt.as_slice())
+                .zip(rows.as_slice())
+            {
+                *n = *f + (*r - *f) * k;
             }
-            self.y_filt += (ys - self.y_filt) * k;
-            self.since_restart_s += dt;
+            next.y_filt += (ys - next.y_filt) * k;
+            next.since_restart_s += dt;
         } else {
-            self.h_filt = rows;
-            self.y_filt = ys;
-            self.filter_mode = Some(contact);
-            self.since_restart_s = T::zero();
+            next.h_filt = rows;
+            next.y_filt = ys;
+            next.filter_mode = Some(contact);
+            next.since_restart_s = T::zero();
         }
-        if !(all_finite(self.h_filt.as_slice()) && all_finite(self.y_filt.as_slice())) {
-            self.restart_filters();
+        if !(all_finite(next.h_filt.as_slice()) && all_finite(next.y_filt.as_slice())) {
+            next.restart_filters();
+            next.cov = self.cov;
             return;
         }
-        if self.since_restart_s < cfg.settle_s {
+        if next.since_restart_s < cfg.settle_s {
+            next.cov = self.cov;
             return;
         }
-        let yf = self.y_filt;
+        let yf = next.y_filt;
         let n_rows = if contact { 2 } else { 3 };
         let mut resid = Vector3::zeros();
         let mut used = Vector3::zeros();
+        // `P` is read from `self` until a row is applied, then updated in place in `next`.
+        let mut from = Some(&self.cov);
         for (i, y) in [yf.x, yf.y, yf.z].into_iter().enumerate().take(n_rows) {
-            let hr = self.h_filt.row(i).transpose();
+            let hr = next.h_filt.row(i).transpose();
             // The a-posteriori residual, in noise units.
-            let post = self.rls_row(cfg, &hr, y);
+            let (post, applied) = next.rls_row(cfg, &hr, y, from);
+            if applied {
+                from = None;
+            }
             if let (Some(e), Some(u)) = (resid.get_mut(i), used.get_mut(i)) {
                 *e = post;
                 *u = T::one();
             }
         }
-        self.scale_update(cfg, &resid, &used, dt);
+        if let Some(cov) = from {
+            next.cov = *cov;
+        }
+        next.scale_update(cfg, &resid, &used, dt);
     }
 
     /// Empties the row filters: the next sample starts them again.

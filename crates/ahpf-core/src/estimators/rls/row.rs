@@ -8,7 +8,9 @@ use crate::all_finite;
 
 impl<T: RealField + Copy> RlsEstimator<T> {
     /// One scalar update with directional forgetting (module doc); returns the a-posteriori
-    /// residual `y − hᵀθ` (the a-priori one when the row is skipped).
+    /// residual `y − hᵀθ` (the a-priori one when the row is skipped) and whether the row was
+    /// applied. `from`: the `P` to update, written to `self.cov` (`None`: `self.cov` itself,
+    /// in place); a skipped row leaves `self.cov` unwritten.
     ///
     /// `P` is kept exactly symmetric (it starts diagonal and every update is a symmetric
     /// rank-one term), so `P h` and the update are formed over the plain arrays, without
@@ -16,12 +18,19 @@ impl<T: RealField + Copy> RlsEstimator<T> {
     // Not inlined: inlined twice into `update` it cost 147 more instructions per f64 cycle
     // (31 in f32; callgrind, paper preset), from register pressure in the caller.
     #[inline(never)]
-    pub(super) fn rls_row(&mut self, cfg: &RlsConfig<T>, h: &RlsTheta<T>, y: T) -> T {
+    pub(super) fn rls_row(
+        &mut self,
+        cfg: &RlsConfig<T>,
+        h: &RlsTheta<T>,
+        y: T,
+        from: Option<&Cov<T>>,
+    ) -> (T, bool) {
         let err = y - dot(h, &self.theta);
-        let ph = self.cov * h;
+        let src = from.unwrap_or(&self.cov);
+        let ph = src * h;
         let r = dot(h, &ph);
         if !(r.is_finite() && r > cfg.excitation_min && r > T::zero()) {
-            return err;
+            return (err, false);
         }
         let mu = cfg.forgetting;
         let s2 = self.scale.var;
@@ -29,7 +38,7 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         // Every variance within its prior, and the trace within its bound: one pass over the
         // diagonal, bitwise (no early exit) so it has no branches. `trace` sums in the order
         // nalgebra's `trace()` does.
-        let (within, trace) = self.cov.data.0.iter().enumerate().zip(pv).fold(
+        let (within, trace) = src.data.0.iter().enumerate().zip(pv).fold(
             (true, T::zero()),
             |(ok, tr), ((i, col), p0)| match col.get(i) {
                 Some(p) => (ok & (*p * s2 <= *p0), tr + *p),
@@ -44,11 +53,11 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         };
         let denom = T::one() + eps * r;
         if !(denom > T::zero()) {
-            return err;
+            return (err, false);
         }
         let theta = self.theta + ph * (err / denom);
         if !all_finite(theta.as_slice()) {
-            return err;
+            return (err, false);
         }
         // `y − hᵀθ_new = err (1 − r/denom) = err (1 − (1 − ε) r)/denom`, the last form exact
         // for ε = 1 (no cancellation against the a-priori error).
@@ -70,17 +79,29 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         let grow = a * a;
         let limit = T::from_subset(&IN_PLACE_LIMIT);
         if grow.is_finite() && self.cov_abs_bound + grow <= limit {
-            for (col, sj) in self.cov.data.0.iter_mut().zip(ss) {
-                for (c, gi) in col.iter_mut().zip(gs) {
-                    *c -= *gi * *sj;
+            match from {
+                None => {
+                    for (col, sj) in self.cov.data.0.iter_mut().zip(ss) {
+                        for (c, gi) in col.iter_mut().zip(gs) {
+                            *c -= *gi * *sj;
+                        }
+                    }
+                }
+                Some(src) => {
+                    let out = self.cov.data.0.iter_mut().zip(&src.data.0);
+                    for ((o, col), sj) in out.zip(ss) {
+                        for ((o, c), gi) in o.iter_mut().zip(col).zip(gs) {
+                            *o = *c - *gi * *sj;
+                        }
+                    }
                 }
             }
             self.cov_abs_bound += grow;
             self.theta = theta;
-            return post;
+            return (post, true);
         }
         let mut cov = Cov::<T>::zeros();
-        for ((out, col), sj) in cov.data.0.iter_mut().zip(&self.cov.data.0).zip(ss) {
+        for ((out, col), sj) in cov.data.0.iter_mut().zip(&src.data.0).zip(ss) {
             for ((o, c), gi) in out.iter_mut().zip(col).zip(gs) {
                 *o = *c - *gi * *sj;
             }
@@ -89,9 +110,9 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             self.theta = theta;
             self.cov = cov;
             self.cov_abs_bound = max_abs(self.cov.as_slice());
-            post
+            (post, true)
         } else {
-            err
+            (err, false)
         }
     }
 }

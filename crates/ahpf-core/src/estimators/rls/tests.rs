@@ -101,7 +101,17 @@ fn row_update_matches_the_recursion_written_out() {
         assert!(p.upper_triangle() != Cov::<f64>::from_diagonal(&p.diagonal()));
         let h = RlsTheta::from_fn(|i, _| h_scale * (0.3 + 0.1 * i as f64 - 0.02 * (i * i) as f64));
         let y = 1.7 * h_scale;
-        let post = est.rls_row(&cfg, &h, y);
+        // The same row read from a separate `P` into a `P` full of NaN (how the law's step
+        // updates its spare RLS) gives the in-place result bit for bit.
+        let mut spare = est;
+        spare.cov = Cov::from_element(f64::NAN);
+        let (post, applied) = est.rls_row(&cfg, &h, y, None);
+        assert!(applied);
+        let from_p = spare.rls_row(&cfg, &h, y, Some(&p));
+        assert_eq!(
+            (from_p, spare.cov, spare.theta),
+            ((post, true), est.cov, est.theta)
+        );
         let direct: f64 = y - (0..RLS_PARAMS).map(|i| h[i] * est.theta[i]).sum::<f64>();
         assert!(
             (post - direct).abs() <= 1e-12 * y.abs(),
@@ -164,6 +174,40 @@ fn row_dot_matches_nalgebra_dot_bit_for_bit() {
             super::row::dot(&a32, &b32).to_bits(),
             a32.dot(&b32).to_bits()
         );
+    }
+}
+
+/// `update_into` (the law's step: the spare is written from the committed state) gives
+/// `update`'s state bit for bit, every field (compared through `Debug`, which prints all of
+/// them), whatever the spare held: here a state full of NaN, or the state two samples back.
+#[test]
+fn update_into_a_stale_or_nan_spare_is_update_bit_for_bit() {
+    for cfg in [RlsConfig::standard(), RlsConfig::tared_by_maneuver()] {
+        let guess = InertialEstimate {
+            mass_kg: 1.0,
+            tip_to_com_obj: Vector2::new(0.0, 0.1),
+            inertia_kgm2: 0.02,
+        };
+        let mut reference = RlsEstimator::new(&cfg, &guess);
+        let mut bufs = [reference, reference];
+        let mut poisoned = reference;
+        for (k, s) in samples(3000).enumerate() {
+            reference.update(&cfg, &s, 9.81, 1e-3);
+            let [a, b] = &mut bufs;
+            let (cur, spare) = if k % 2 == 0 { (&*a, b) } else { (&*b, a) };
+            cur.update_into(spare, &cfg, &s, 9.81, 1e-3);
+            let mut nan = poisoned;
+            nan.theta = RlsTheta::from_element(f64::NAN);
+            nan.cov = Cov::from_element(f64::NAN);
+            nan.h_filt = Rows::from_element(f64::NAN);
+            nan.prev = None;
+            poisoned.update_into(&mut nan, &cfg, &s, 9.81, 1e-3);
+            poisoned = nan;
+            let want = std::format!("{reference:?}");
+            assert_eq!(std::format!("{:?}", bufs[(k + 1) % 2]), want, "sample {k}");
+            assert_eq!(std::format!("{poisoned:?}"), want, "sample {k}");
+        }
+        assert!(reference.filter_mode == Some(true));
     }
 }
 
