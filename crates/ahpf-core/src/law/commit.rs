@@ -4,11 +4,12 @@
 
 use nalgebra::{Matrix3, RealField, Vector2, Vector3, Vector6};
 
+use crate::config::Config;
 use crate::estimators::latency::WrenchDelay;
 use crate::estimators::rls::InertialEstimate;
 use crate::estimators::{ComEstimator, VisionFilter};
 use crate::surface::SurfacePoint;
-use crate::types::Command;
+use crate::types::{Command, Measurement};
 
 use super::{AtBound, Diagnostics, Previous, State};
 
@@ -78,7 +79,12 @@ impl<T: RealField + Copy> Outcome<T> {
     /// Commits the step to `state` and returns its command (eq. 44's torque and the
     /// diagnostics).
     #[inline(always)]
-    pub(super) fn commit(self, state: &mut State<T>) -> Command<T> {
+    pub(super) fn commit(
+        self,
+        state: &mut State<T>,
+        cfg: &Config<T>,
+        m_raw: &Measurement<T>,
+    ) -> Command<T> {
         let Self {
             tau,
             saturated,
@@ -169,6 +175,24 @@ impl<T: RealField + Copy> Outcome<T> {
         });
         state.bound_time_s = state.bound_time_s.add(&at_bound, dt);
         state.steps = state.steps.wrapping_add(1);
+        // The wrench fusion's next state was computed by the preprocessing from the pre-step
+        // estimates (`estimators::sensing`); it is told the torque applied next and
+        // committed only now that the step has succeeded.
+        if let Some(w) = state.pending_fusion.take() {
+            state.wrench_fusion = w.applied(&tau, &m_raw.qd);
+        }
+        // Set by the step exactly when the joint-torque fit runs.
+        if let Some(trig) = state.step_trig.take() {
+            crate::estimators::sensing::commit_grasp_bias(
+                cfg,
+                state.rls.get(),
+                &mut state.grasp_bias,
+                &trig,
+                m_raw,
+                &tau,
+                dt,
+            );
+        }
         Command {
             tau,
             saturated,

@@ -180,32 +180,10 @@ impl<T: RealField + Copy> Controller<T> {
         // (`state::Buffered`) and committed only by a successful step, so an error leaves
         // `state` as it was without saving anything first.
         let out = self.run_step(state, m_raw, r, lambda_id, dt);
-        match &out {
-            Err(_) => {
-                // The step's scratch is empty between steps.
-                state.pending_fusion = None;
-                state.step_trig = None;
-            }
-            Ok(cmd) => {
-                // The wrench fusion's next state was computed by the preprocessing from the
-                // pre-step estimates (`estimators::sensing`); it is told the torque applied
-                // next and committed only now that the step has succeeded.
-                if let Some(w) = state.pending_fusion.take() {
-                    state.wrench_fusion = w.applied(&cmd.tau, &m_raw.qd);
-                }
-                // Set by the step exactly when the joint-torque fit runs.
-                if let Some(trig) = state.step_trig.take() {
-                    crate::estimators::sensing::commit_grasp_bias(
-                        &self.config,
-                        state.rls.get(),
-                        &mut state.grasp_bias,
-                        &trig,
-                        m_raw,
-                        &cmd.tau,
-                        dt,
-                    );
-                }
-            }
+        if out.is_err() {
+            // The step's scratch is empty between steps.
+            state.pending_fusion = None;
+            state.step_trig = None;
         }
         out
     }

@@ -39,6 +39,8 @@ impl<T: RealField + Copy> Controller<T> {
         if !finite(lambda_id) {
             return Err(StepError::NonFinite(crate::error::Input::Reference));
         }
+        // As given: what the commit tells the wrench fusion and the joint-torque fit.
+        let m_given = m_raw;
         // The camera's known latency: its poses predicted over it (`estimators::latency`).
         let ahead;
         let m_raw = if self.config.vision_latency_s > T::zero() {
@@ -499,6 +501,6 @@ impl<T: RealField + Copy> Controller<T> {
             adapted: adaptive,
             dt,
         }
-        .commit(state))
+        .commit(state, cfg, m_given))
     }
 }
