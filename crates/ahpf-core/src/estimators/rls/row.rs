@@ -70,13 +70,14 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         let g = ph * root;
         let s = if k < T::zero() { -g } else { g };
         let ([gs], [ss]) = (&g.data.0, &s.data.0);
-        // `|P_ij − g_i s_j| ≤ max|P| + max|g|²`: when that stays below `IN_PLACE_LIMIT` the
-        // update cannot overflow and is applied in place (no copy of `P`, no finiteness test
-        // of its 100 entries); otherwise it is formed out of place and committed only if
-        // finite. The two paths compute the same entries, bit for bit. (A finite `θ` after
-        // the update implies a finite `P h`.)
-        let a = max_abs(gs);
-        let grow = a * a;
+        // `|P_ij − g_i s_j| ≤ max|P| + max|g|² ≤ max|P| + gᵀg`: when that stays below
+        // `IN_PLACE_LIMIT` the update cannot overflow and is applied in place (no copy of `P`,
+        // no finiteness test of its 100 entries); otherwise it is formed out of place and
+        // committed only if finite. The two paths compute the same entries, bit for bit. (A
+        // finite `θ` after the update implies a finite `P h`.) `gᵀg` (a sum of non-negative
+        // terms, so never below the largest) is a vector dot product; `max|g_i|` was a
+        // scalar select chain, 40 instructions more per row (f64, callgrind).
+        let grow = dot(&g, &g);
         let limit = T::from_subset(&IN_PLACE_LIMIT);
         if grow.is_finite() && self.cov_abs_bound + grow <= limit {
             match from {
