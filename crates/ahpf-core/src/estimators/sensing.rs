@@ -4,16 +4,15 @@
 
 use nalgebra::{RealField, Vector3};
 
-use super::vision::{self as vis, VisionFilter};
+use super::vision as vis;
 use super::wrench::WrenchFusion;
 use crate::config::Config;
 use crate::law::{Estimates, State};
 use crate::types::Measurement;
 
-/// What the law reads of one measurement.
+/// What the law reads of one measurement (the vision filter's next state is written into
+/// the state's spare filter).
 pub(crate) struct Sensed<T: RealField + Copy> {
-    /// The vision filter's next state.
-    pub vision: VisionFilter<T>,
     /// The poses the law uses (EE1, EE2, tip).
     pub poses: [Vector3<T>; 3],
     /// The measurement with aided rates and fused wrenches, `None`: use it as given.
@@ -23,33 +22,33 @@ pub(crate) struct Sensed<T: RealField + Copy> {
 }
 
 /// The preprocessing of `m_raw` (module doc) from the controller state `state`; `trig` is the
-/// link trigonometry of `m_raw.q` (computed once per step by the law).
+/// link trigonometry of `m_raw.q` (computed once per step by the law). The vision filter's
+/// next state goes into `state`'s spare filter, which the step's commit makes current.
 #[inline(never)]
 pub(crate) fn sensed<T: RealField + Copy>(
     cfg: &Config<T>,
-    state: &State<T>,
+    state: &mut State<T>,
     m_raw: &Measurement<T>,
     trig: &crate::kinematics::DualTrig<T>,
     dt: T,
 ) -> Sensed<T> {
     let zv = [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t];
     let v = [m_raw.xd_e[0], m_raw.xd_e[1], m_raw.xd_t];
-    let (vision, poses, mut measurement) = match (cfg.vision_heading_tau_s, cfg.vision_filter_tau_s)
-    {
+    let (cur, next) = state.vision.split();
+    let (poses, mut measurement) = match (cfg.vision_heading_tau_s, cfg.vision_filter_tau_s) {
         (Some(tau_h), tau_p) => {
             let phi = vis::encoder_headings(&cfg.arm, &m_raw.q);
-            let f = state
-                .vision
-                .updated_aided(&zv, &v, m_raw.vision_fresh, tau_p, tau_h, &phi, dt);
-            let pose = f.pose;
-            (f, pose, Some(vis::with_encoder_rates(m_raw)))
+            *next = cur.updated_aided(&zv, &v, m_raw.vision_fresh, tau_p, tau_h, &phi, dt);
+            (next.pose, Some(vis::with_encoder_rates(m_raw)))
         }
         (None, Some(tau)) => {
-            let f = state.vision.updated(&zv, &v, m_raw.vision_fresh, tau, dt);
-            let pose = f.pose;
-            (f, pose, None)
+            *next = cur.updated(&zv, &v, m_raw.vision_fresh, tau, dt);
+            (next.pose, None)
         }
-        (None, None) => (state.vision, zv, None),
+        (None, None) => {
+            *next = *cur;
+            (zv, None)
+        }
     };
     let fusion = fused(
         cfg,
@@ -66,7 +65,6 @@ pub(crate) fn sensed<T: RealField + Copy>(
         measurement = Some(m);
     }
     Sensed {
-        vision,
         poses,
         measurement,
         fusion,

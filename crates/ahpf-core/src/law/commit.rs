@@ -5,9 +5,9 @@
 use nalgebra::{Matrix3, RealField, Vector2, Vector3, Vector6};
 
 use crate::config::Config;
+use crate::estimators::ComEstimator;
 use crate::estimators::latency::WrenchDelay;
 use crate::estimators::rls::InertialEstimate;
-use crate::estimators::{ComEstimator, VisionFilter};
 use crate::surface::SurfacePoint;
 use crate::types::{Command, Measurement};
 
@@ -59,8 +59,6 @@ pub(super) struct Outcome<T: RealField + Copy> {
     pub(super) at_bound: AtBound,
     /// The eq. 19 estimator after the step.
     pub(super) com_next: ComEstimator<T>,
-    /// The vision filter after the step.
-    pub(super) vision_next: VisionFilter<T>,
     /// The wrench ring after the step (delayed camera only).
     pub(super) wrench_delay: Option<WrenchDelay<T>>,
     /// Guarded-approach offset, m.
@@ -108,7 +106,6 @@ impl<T: RealField + Copy> Outcome<T> {
             c,
             at_bound,
             com_next,
-            vision_next,
             wrench_delay,
             approach_m,
             jpinv,
@@ -160,7 +157,7 @@ impl<T: RealField + Copy> Outcome<T> {
         }
         state.rls.commit();
         state.com = com_next;
-        state.vision = vision_next;
+        state.vision.commit();
         if let Some(ring) = wrench_delay {
             state.wrench_delay = ring;
         }

@@ -124,7 +124,7 @@ impl<T: RealField + Copy> Controller<T> {
             }),
             com: ComEstimator::new(i.com_f_hat),
             rls: state::Buffered::new(RlsEstimator::new(&self.config.rls, &i.inertial)),
-            vision: VisionFilter::default(),
+            vision: state::Buffered::new(VisionFilter::default()),
             wrench_delay: Default::default(),
             wrench_fusion: Default::default(),
             grasp_bias: crate::estimators::GraspBiasEstimator::new(

@@ -219,7 +219,8 @@ pub struct State<T: RealField + Copy> {
     /// The RLS identification; a step updates the spare (`RlsEstimator::update_into`) and
     /// commits it on success.
     pub(crate) rls: Buffered<RlsEstimator<T>>,
-    pub(crate) vision: VisionFilter<T>,
+    /// The vision pose filter; a step filters into the spare and commits it on success.
+    pub(crate) vision: Buffered<VisionFilter<T>>,
     pub(crate) wrench_delay: crate::estimators::latency::WrenchDelay<T>,
     pub(crate) wrench_fusion: crate::estimators::WrenchFusion<T>,
     pub(crate) grasp_bias: crate::estimators::GraspBiasEstimator<T>,
@@ -253,7 +254,7 @@ impl<T: RealField + Copy> State<T> {
     }
     /// The vision pose filter state (filtered poses).
     pub fn vision_filter(&self) -> &VisionFilter<T> {
-        &self.vision
+        self.vision.get()
     }
     /// The RLS identification state.
     pub fn rls(&self) -> &RlsEstimator<T> {

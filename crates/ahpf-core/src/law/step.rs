@@ -57,7 +57,7 @@ impl<T: RealField + Copy> Controller<T> {
         // and by the wrench fusion's model (the preprocessing changes no joint angle).
         let trig = self.config.arm.trig(&m_raw.q);
         let sensed = crate::estimators::sensing::sensed(&self.config, state, m_raw, &trig, dt);
-        let (vision_next, [x_e1, x_e2, x_t]) = (sensed.vision, sensed.poses);
+        let [x_e1, x_e2, x_t] = sensed.poses;
         if sensed.fusion.is_some() {
             state.pending_fusion = sensed.fusion;
         }
@@ -449,7 +449,7 @@ impl<T: RealField + Copy> Controller<T> {
         }
         // Every estimate the step leaves, and `q̈_r`, finite: one sum (`crate::parts_finite`).
         let [f0, f1, f2] = &com_next.f_hat;
-        let [v0, v1, v2] = &vision_next.pose;
+        let [v0, v1, v2] = &state.vision.spare().pose;
         let outputs: [&[T]; 14] = [
             est_next.theta_k.as_slice(),
             est_next.theta_d[0].as_slice(),
@@ -493,7 +493,6 @@ impl<T: RealField + Copy> Controller<T> {
             c,
             at_bound,
             com_next,
-            vision_next,
             wrench_delay,
             approach_m,
             jpinv,
