@@ -10,20 +10,13 @@ use crate::config::Config;
 use crate::law::{Estimates, State};
 use crate::types::Measurement;
 
-/// What the law reads of one measurement (the vision filter's next state is written into
-/// the state's spare filter).
-pub(crate) struct Sensed<T: RealField + Copy> {
-    /// The poses the law uses (EE1, EE2, tip).
-    pub poses: [Vector3<T>; 3],
-    /// The measurement with aided rates and fused wrenches, `None`: use it as given.
-    pub measurement: Option<Measurement<T>>,
-    /// The wrench fusion's next state (before [`WrenchFusion::applied`]), if it runs.
-    pub fusion: Option<WrenchFusion<T>>,
-}
-
 /// The preprocessing of `m_raw` (module doc) from the controller state `state`; `trig` is the
-/// link trigonometry of `m_raw.q` (computed once per step by the law). The vision filter's
-/// next state goes into `state`'s spare filter, which the step's commit makes current.
+/// link trigonometry of `m_raw.q` (computed once per step by the law). Returns the poses the
+/// law uses (EE1, EE2, tip); `measurement` becomes the measurement with aided rates and
+/// fused wrenches (`None`: use `m_raw` as given). The vision filter's next state goes into
+/// `state`'s spare filter, which the step's commit makes current, and the wrench fusion's
+/// next state (before [`WrenchFusion::applied`]), if it runs, into `state.pending_fusion`.
+/// (Written in place: returned in a struct, the two `Option`s were copied every step.)
 #[inline(never)]
 pub(crate) fn sensed<T: RealField + Copy>(
     cfg: &Config<T>,
@@ -31,11 +24,12 @@ pub(crate) fn sensed<T: RealField + Copy>(
     m_raw: &Measurement<T>,
     trig: &crate::kinematics::DualTrig<T>,
     dt: T,
-) -> Sensed<T> {
+    measurement: &mut Option<Measurement<T>>,
+) -> [Vector3<T>; 3] {
     let zv = [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t];
     let v = [m_raw.xd_e[0], m_raw.xd_e[1], m_raw.xd_t];
     let (cur, next) = state.vision.split();
-    let (poses, mut measurement) = match (cfg.vision_heading_tau_s, cfg.vision_filter_tau_s) {
+    let (poses, aided) = match (cfg.vision_heading_tau_s, cfg.vision_filter_tau_s) {
         (Some(tau_h), tau_p) => {
             let phi = vis::encoder_headings(&cfg.arm, &m_raw.q);
             *next = cur.updated_aided(&zv, &v, m_raw.vision_fresh, tau_p, tau_h, &phi, dt);
@@ -59,16 +53,14 @@ pub(crate) fn sensed<T: RealField + Copy>(
         trig,
         dt,
     );
-    if let Some(w) = &fusion {
+    *measurement = aided;
+    if let Some(w) = fusion {
         let mut m = measurement.unwrap_or(*m_raw);
         m.f_e = w.wrench;
-        measurement = Some(m);
+        *measurement = Some(m);
+        state.pending_fusion = Some(w);
     }
-    Sensed {
-        poses,
-        measurement,
-        fusion,
-    }
+    poses
 }
 
 /// The wrench fusion `wf`'s next state, if it runs: its model wrench from the joint-torque

@@ -56,12 +56,16 @@ impl<T: RealField + Copy> Controller<T> {
         // Link trigonometry once per step, shared by every kinematic and dynamic map below
         // and by the wrench fusion's model (the preprocessing changes no joint angle).
         let trig = self.config.arm.trig(&m_raw.q);
-        let sensed = crate::estimators::sensing::sensed(&self.config, state, m_raw, &trig, dt);
-        let [x_e1, x_e2, x_t] = sensed.poses;
-        if sensed.fusion.is_some() {
-            state.pending_fusion = sensed.fusion;
-        }
-        let m = sensed.measurement.as_ref().unwrap_or(m_raw);
+        let mut sensed_m = None;
+        let [x_e1, x_e2, x_t] = crate::estimators::sensing::sensed(
+            &self.config,
+            state,
+            m_raw,
+            &trig,
+            dt,
+            &mut sensed_m,
+        );
+        let m = sensed_m.as_ref().unwrap_or(m_raw);
         let cfg = &self.config;
         let g = &cfg.gains;
         let lim = &cfg.limits;
