@@ -32,11 +32,11 @@ pub(crate) fn sensed<T: RealField + Copy>(
     let (poses, aided) = match (cfg.vision_heading_tau_s, cfg.vision_filter_tau_s) {
         (Some(tau_h), tau_p) => {
             let phi = vis::encoder_headings(&cfg.arm, &m_raw.q);
-            *next = cur.updated_aided(&zv, &v, m_raw.vision_fresh, tau_p, tau_h, &phi, dt);
+            cur.updated_aided_into(next, &zv, &v, m_raw.vision_fresh, tau_p, tau_h, &phi, dt);
             (next.pose, Some(vis::with_encoder_rates(m_raw)))
         }
         (None, Some(tau)) => {
-            *next = cur.updated(&zv, &v, m_raw.vision_fresh, tau, dt);
+            cur.updated_into(next, &zv, &v, m_raw.vision_fresh, tau, dt);
             (next.pose, None)
         }
         (None, None) => {

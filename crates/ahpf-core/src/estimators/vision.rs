@@ -105,20 +105,36 @@ impl<T: RealField + Copy> VisionFilter<T> {
         tau_s: T,
         dt: T,
     ) -> Self {
+        let mut next = *self;
+        self.updated_into(&mut next, z, v, fresh, tau_s, dt);
+        next
+    }
+
+    /// [`Self::updated`] into `next` (every field written; the law's step filters into its
+    /// spare filter this way, without a copy of the returned state).
+    pub fn updated_into(
+        &self,
+        next: &mut Self,
+        z: &[Vector3<T>; 3],
+        v: &[Vector3<T>; 3],
+        fresh: bool,
+        tau_s: T,
+        dt: T,
+    ) {
+        next.last_twist = *v;
+        next.heading_offset = self.heading_offset;
+        next.primed = true;
         if !self.primed {
-            return Self {
-                pose: *z,
-                last_twist: *v,
-                heading_offset: self.heading_offset,
-                primed: true,
-            };
+            next.pose = *z;
+            return;
         }
         let stale = !fresh;
         let k = dt / (tau_s + dt);
         let half = T::from_subset(&0.5);
-        let mut pose = self.pose;
-        for (((p, zi), vi), vp) in pose
+        for ((((n, p), zi), vi), vp) in next
+            .pose
             .iter_mut()
+            .zip(self.pose.iter())
             .zip(z.iter())
             .zip(v.iter())
             .zip(self.last_twist.iter())
@@ -129,13 +145,7 @@ impl<T: RealField + Copy> VisionFilter<T> {
                 innov.z = wrap(innov.z);
                 pred += innov * k;
             }
-            *p = pred;
-        }
-        Self {
-            pose,
-            last_twist: *v,
-            heading_offset: self.heading_offset,
-            primed: true,
+            *n = pred;
         }
     }
 
@@ -156,15 +166,43 @@ impl<T: RealField + Copy> VisionFilter<T> {
         phi_enc: &[T; 3],
         dt: T,
     ) -> Self {
-        let mut next = match tau_pos_s {
-            Some(tau) => self.updated(z, v, fresh, tau, dt),
-            None => Self {
-                pose: *z,
-                last_twist: *v,
-                heading_offset: self.heading_offset,
-                primed: true,
-            },
-        };
+        let mut next = *self;
+        self.updated_aided_into(
+            &mut next,
+            z,
+            v,
+            fresh,
+            tau_pos_s,
+            tau_heading_s,
+            phi_enc,
+            dt,
+        );
+        next
+    }
+
+    /// [`Self::updated_aided`] into `next` (every field written, as [`Self::updated_into`]).
+    #[allow(clippy::too_many_arguments)]
+    #[inline(never)]
+    pub fn updated_aided_into(
+        &self,
+        next: &mut Self,
+        z: &[Vector3<T>; 3],
+        v: &[Vector3<T>; 3],
+        fresh: bool,
+        tau_pos_s: Option<T>,
+        tau_heading_s: T,
+        phi_enc: &[T; 3],
+        dt: T,
+    ) {
+        match tau_pos_s {
+            Some(tau) => self.updated_into(next, z, v, fresh, tau, dt),
+            None => {
+                next.pose = *z;
+                next.last_twist = *v;
+                next.heading_offset = self.heading_offset;
+                next.primed = true;
+            }
+        }
         let k = if self.primed {
             dt / (tau_heading_s + dt)
         } else {
@@ -182,7 +220,6 @@ impl<T: RealField + Copy> VisionFilter<T> {
             }
             p.z = wrap(*phi + *off);
         }
-        next
     }
 }
 

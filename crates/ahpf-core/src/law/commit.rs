@@ -165,11 +165,21 @@ impl<T: RealField + Copy> Outcome<T> {
         state.dl_fi = dl_fi_c;
         state.in_contact = in_contact;
         state.approach_m = approach_m;
-        state.prev = Some(Previous {
-            jd_pinv: jpinv,
-            rt_jt: c,
-            projector,
-        });
+        // Field by field into the slot (built whole and wrapped, it was copied twice).
+        match &mut state.prev {
+            Some(p) => {
+                p.jd_pinv = jpinv;
+                p.rt_jt = c;
+                p.projector = projector;
+            }
+            None => {
+                state.prev = Some(Previous {
+                    jd_pinv: jpinv,
+                    rt_jt: c,
+                    projector,
+                })
+            }
+        }
         state.bound_time_s = state.bound_time_s.add(&at_bound, dt);
         state.steps = state.steps.wrapping_add(1);
         // The wrench fusion's next state was computed by the preprocessing from the pre-step
