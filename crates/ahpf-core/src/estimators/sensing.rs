@@ -29,19 +29,23 @@ pub(crate) fn sensed<T: RealField + Copy>(
     let zv = [m_raw.x_e[0], m_raw.x_e[1], m_raw.x_t];
     let v = [m_raw.xd_e[0], m_raw.xd_e[1], m_raw.xd_t];
     let (cur, next) = state.vision.split();
-    let (poses, aided) = match (cfg.vision_heading_tau_s, cfg.vision_filter_tau_s) {
+    // `None` written as such (a tag), not copied from a local `Option` (the whole 0.3 KB).
+    let poses = match (cfg.vision_heading_tau_s, cfg.vision_filter_tau_s) {
         (Some(tau_h), tau_p) => {
             let phi = vis::encoder_headings(&cfg.arm, &m_raw.q);
             cur.updated_aided_into(next, &zv, &v, m_raw.vision_fresh, tau_p, tau_h, &phi, dt);
-            (next.pose, Some(vis::with_encoder_rates(m_raw)))
+            *measurement = Some(vis::with_encoder_rates(m_raw));
+            next.pose
         }
         (None, Some(tau)) => {
             cur.updated_into(next, &zv, &v, m_raw.vision_fresh, tau, dt);
-            (next.pose, None)
+            *measurement = None;
+            next.pose
         }
         (None, None) => {
             *next = *cur;
-            (zv, None)
+            *measurement = None;
+            zv
         }
     };
     let fusion = fused(
@@ -53,7 +57,6 @@ pub(crate) fn sensed<T: RealField + Copy>(
         trig,
         dt,
     );
-    *measurement = aided;
     if let Some(w) = fusion {
         let mut m = measurement.unwrap_or(*m_raw);
         m.f_e = w.wrench;

@@ -168,7 +168,10 @@ impl<T: RealField + Copy> Outcome<T> {
         // Field by field into the slot (built whole and wrapped, it was copied twice).
         match &mut state.prev {
             Some(p) => {
-                p.jd_pinv = jpinv;
+                // Matrix by matrix: the 144 B array whole was a `memcpy` call.
+                let ([j0, j1], [d0, d1]) = (jpinv, &mut p.jd_pinv);
+                *d0 = j0;
+                *d1 = j1;
                 p.rt_jt = c;
                 p.projector = projector;
             }
