@@ -12,7 +12,7 @@
 //! A repeated (stale) frame, as a vision system delivers while it drops frames, is flagged by
 //! the sensor (`Measurement::vision_fresh` false): the filter then only predicts.
 //!
-//! # Encoder-aided headings ([`VisionFilter::updated_aided`])
+//! # Encoder-aided headings ([`VisionFilter::updated_aided_into`])
 //!
 //! The vision headings are the law's noisiest input: at the README's 1 mrad, filtered as
 //! above with `τ` = 20 ms, 2× that noise alone left 0.82 N RMS of true squeeze in S2 and
@@ -149,38 +149,12 @@ impl<T: RealField + Copy> VisionFilter<T> {
         }
     }
 
-    /// The filter with encoder-aided headings (module doc): positions as [`Self::updated`]
+    /// The filter with encoder-aided headings (module doc), written into `next` (every field,
+    /// as [`Self::updated_into`]): positions as [`Self::updated`]
     /// with `tau_pos_s` (`None`: the vision positions as given), headings `wrap(φ_enc + ô)`
     /// with the offsets `ô` corrected on fresh frames with time constant `tau_heading_s`.
     /// `phi_enc` are the current [`encoder_headings`]; `v` the twists the positions are
     /// predicted with. The first frame sets `ô` to the vision headings' offsets.
-    #[allow(clippy::too_many_arguments)]
-    #[inline(never)]
-    pub fn updated_aided(
-        &self,
-        z: &[Vector3<T>; 3],
-        v: &[Vector3<T>; 3],
-        fresh: bool,
-        tau_pos_s: Option<T>,
-        tau_heading_s: T,
-        phi_enc: &[T; 3],
-        dt: T,
-    ) -> Self {
-        let mut next = *self;
-        self.updated_aided_into(
-            &mut next,
-            z,
-            v,
-            fresh,
-            tau_pos_s,
-            tau_heading_s,
-            phi_enc,
-            dt,
-        );
-        next
-    }
-
-    /// [`Self::updated_aided`] into `next` (every field written, as [`Self::updated_into`]).
     #[allow(clippy::too_many_arguments)]
     #[inline(never)]
     pub fn updated_aided_into(
@@ -290,7 +264,9 @@ mod tests {
             let z: [Vector3<f64>; 3] = core::array::from_fn(|i| {
                 Vector3::new(0.1 * i as f64, n, wrap(phi[i] + off[i] + n))
             });
-            f = f.updated_aided(&z, &v, true, Some(tau_p), tau_h, &phi, dt);
+            let mut n = f;
+            f.updated_aided_into(&mut n, &z, &v, true, Some(tau_p), tau_h, &phi, dt);
+            f = n;
             plain = plain.updated(&z, &v, true, tau_p, dt);
             for i in 0..3 {
                 assert_eq!(f.pose[i].xy(), plain.pose[i].xy());
@@ -301,7 +277,8 @@ mod tests {
             assert!(err.abs() < 0.01 * sigma, "frame {i}: {err}");
         }
         let stale = [Vector3::new(0.0, 0.0, 3.0); 3];
-        let g = f.updated_aided(&stale, &v, false, Some(tau_p), tau_h, &phi, dt);
+        let mut g = f;
+        f.updated_aided_into(&mut g, &stale, &v, false, Some(tau_p), tau_h, &phi, dt);
         assert_eq!(g.heading_offset, f.heading_offset);
     }
 }
