@@ -160,18 +160,6 @@ pub fn adapt<T: RealField + Copy>(
     (next, at)
 }
 
-/// [`adapt`] in place: `est` becomes the adapted (projected) estimates.
-pub fn adapt_in_place<T: RealField + Copy>(
-    est: &mut Estimates<T>,
-    inp: &AdaptationInput<'_, T>,
-    g: &AdaptationGains<T>,
-    b: &ParamBounds<T>,
-    i0: &InitialEstimates<T>,
-) -> AtBound {
-    let cur = *est;
-    adapt_into(&cur, est, inp, g, b, i0)
-}
-
 /// [`adapt`] into `next`: every estimate of `next` is written, from `est` (no copy of `est`
 /// first; the law's step writes its spare estimates this way, so a failed step leaves the
 /// committed ones untouched without saving them).

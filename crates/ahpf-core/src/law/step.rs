@@ -25,7 +25,8 @@ use super::{
 };
 
 impl<T: RealField + Copy> Controller<T> {
-    /// [`Self::step_with_internal`] without the restore of the RLS and estimates on failure.
+    /// [`Self::step_with_internal`] without clearing the step's scratch on failure (the RLS,
+    /// the vision filter and the estimates are written into spares committed on success).
     #[inline(always)]
     pub(super) fn run_step(
         &self,
@@ -389,7 +390,7 @@ impl<T: RealField + Copy> Controller<T> {
 
         // Adaptation (eqs. 45–49), explicit Euler, then projection onto the bounds.
         let b = &cfg.bounds;
-        // In place: a failure below puts the saved estimates back (`step_with_internal`).
+        // Into the spare estimates: a failure below leaves the committed ones as they were.
         let mut at_bound = if adaptive {
             let e_k = if project_k {
                 projector * (x_tilde_dot_raw + x_tilde_raw * g.alpha)
