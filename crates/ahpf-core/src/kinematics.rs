@@ -255,7 +255,24 @@ impl<T: RealField + Copy> DualArm<T> {
     #[inline]
     pub fn trig(&self, q: &Vector6<T>) -> DualTrig<T> {
         let [b1, b2] = &self.bases;
-        DualTrig([link_trig(b1.beta, &head3(q)), link_trig(b2.beta, &tail3(q))])
+        // The six angles through one lane-wise `sin_cos` (two lanes per instruction in f64).
+        let (p1, p2) = (
+            link_angles(b1.beta, &head3(q)),
+            link_angles(b2.beta, &tail3(q)),
+        );
+        let (s, c) = crate::trig::sin_cos_lanes(&[p1.x, p1.y, p1.z, p2.x, p2.y, p2.z]);
+        let [s11, s12, s13, s21, s22, s23] = s;
+        let [c11, c12, c13, c21, c22, c23] = c;
+        DualTrig([
+            LinkTrig {
+                c: [c11, c12, c13],
+                s: [s11, s12, s13],
+            },
+            LinkTrig {
+                c: [c21, c22, c23],
+                s: [s21, s22, s23],
+            },
+        ])
     }
 
     /// [`Self::jacobian`] from the trigonometry of [`Self::trig`].

@@ -57,6 +57,24 @@ pub fn sin_cos<T: RealField + Copy>(x: T) -> (T, T) {
     x.sin_cos()
 }
 
+/// [`sin_cos`] of `N` angles: [`sin_cos_f64_lanes`] when `T` is `f64`, else [`sin_cos`] lane
+/// by lane.
+#[inline]
+pub fn sin_cos_lanes<T: RealField + Copy, const N: usize>(x: &[T; N]) -> ([T; N], [T; N]) {
+    if let Some(xd) = (x as &dyn Any).downcast_ref::<[f64; N]>() {
+        let sc = sin_cos_f64_lanes(xd);
+        if let Some(out) = (&sc as &dyn Any).downcast_ref::<([T; N], [T; N])>() {
+            return *out;
+        }
+    }
+    let mut s = *x;
+    let mut c = *x;
+    for ((s, c), v) in s.iter_mut().zip(c.iter_mut()).zip(x) {
+        (*s, *c) = sin_cos(*v);
+    }
+    (s, c)
+}
+
 /// `(sin x, cos x)` in double precision, for the control cycle's angles (see the module
 /// documentation): Cephes' `sin`/`cos` polynomials after a three-part reduction by π/4.
 // The constants are Cephes' published decimals (`sin.c`); each rounds to the f64 it names.
@@ -98,6 +116,76 @@ pub fn sin_cos_f64(x: f64) -> (f64, f64) {
     let sp = r + r * z * horner(&S);
     let cp = 1.0 - 0.5 * z + z * z * horner(&C);
     by_octant(j, sp, cp, x < 0.0)
+}
+
+/// [`sin_cos_f64`] of `N` angles at once, lane by lane the same values bit for bit (tested),
+/// written without branches so the compiler evaluates two lanes per SSE2 instruction: one
+/// `(sin, cos)` pair of the six link angles costs about half of six scalar calls. Any lane
+/// outside the fast range (or non-finite) sends every lane through [`sin_cos_f64`].
+// The constants are those of `sin_cos_f64`.
+#[allow(clippy::excessive_precision, clippy::unreadable_literal)]
+#[inline]
+pub fn sin_cos_f64_lanes<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
+    let mut s = [0.0; N];
+    let mut c = [0.0; N];
+    // Bitwise, no early exit: one branch for all lanes.
+    let in_range = x
+        .iter()
+        .fold(true, |ok, v| ok & (v.abs() <= F64_FAST_MAX_RAD));
+    if !in_range {
+        for ((s, c), v) in s.iter_mut().zip(c.iter_mut()).zip(x) {
+            (*s, *c) = sin_cos_f64(*v);
+        }
+        return (s, c);
+    }
+    const DP1: f64 = 7.853_981_256_484_985_351_56e-1;
+    const DP2: f64 = 3.774_894_707_930_798_176_68e-8;
+    const DP3: f64 = 2.695_151_429_079_059_526_45e-15;
+    const FOUR_OVER_PI: f64 = 1.273_239_544_735_162_686_15;
+    const MAGIC: f64 = 4_503_599_627_370_496.0;
+    const S: [f64; 6] = [
+        1.589_623_015_765_465_680_60e-10,
+        -2.505_074_776_285_780_728_66e-8,
+        2.755_731_362_138_572_452_13e-6,
+        -1.984_126_982_958_953_859_96e-4,
+        8.333_333_333_322_118_588_78e-3,
+        -1.666_666_666_666_663_072_95e-1,
+    ];
+    const C: [f64; 6] = [
+        -1.135_853_652_138_768_173_00e-11,
+        2.087_570_084_197_473_167_78e-9,
+        -2.755_731_417_929_673_881_12e-7,
+        2.480_158_728_885_170_453_48e-5,
+        -1.388_888_888_887_305_641_16e-3,
+        4.166_666_666_666_659_292_18e-2,
+    ];
+    for ((s, c), v) in s.iter_mut().zip(c.iter_mut()).zip(x) {
+        let ax = v.abs();
+        // `sin_cos_f64`'s even octant index `j = 2⌊h + ½⌋`, `h = |x|·2/π` (halving is exact),
+        // in floating point: `h + 2⁵² − 2⁵²` rounds `h` to the nearest integer, ties to even,
+        // and a tie rounded down is moved up (the integer conversion costs several
+        // instructions a lane in SIMD). `m < 2⁵¹`, so `m + 2⁵²` holds `m` in its low bits.
+        let h = ax * (0.5 * FOUR_OVER_PI);
+        let m = (h + MAGIC) - MAGIC;
+        let m = m + if h - m == 0.5 { 1.0 } else { 0.0 };
+        let y = m + m;
+        let r = ((ax - y * DP1) - y * DP2) - y * DP3;
+        let z = r * r;
+        let horner = |k: &[f64; 6]| k.iter().fold(0.0, |acc, k| acc * z + k);
+        let sp = r + r * z * horner(&S);
+        let cp = 1.0 - 0.5 * z + z * z * horner(&C);
+        // `by_octant` with masks: octant `k = j/2 mod 4` swaps sine and cosine when odd,
+        // negates the sine for k ∈ {2, 3} (and again for x < 0), the cosine for k ∈ {1, 2}.
+        let k = (m + MAGIC).to_bits();
+        let swap = 0u64.wrapping_sub(k & 1);
+        let (spb, cpb) = (sp.to_bits(), cp.to_bits());
+        let d = (spb ^ cpb) & swap;
+        let neg_s = ((k >> 1) ^ u64::from(*v < 0.0)) << 63;
+        let neg_c = ((k ^ (k >> 1)) & 1) << 63;
+        *s = f64::from_bits((spb ^ d) ^ neg_s);
+        *c = f64::from_bits((cpb ^ d) ^ neg_c);
+    }
+    (s, c)
 }
 
 /// `(sin x, cos x)` in single precision only (see the module documentation).
@@ -235,6 +323,55 @@ mod tests {
         assert!((s - 1.0).abs() <= f64::EPSILON && c.abs() < 1e-16);
     }
 
+    /// Lanes of [`sin_cos_f64_lanes`] equal [`sin_cos_f64`] bit for bit.
+    fn lanes_match_scalar(x: &[f64; 6]) {
+        let (s, c) = sin_cos_f64_lanes(x);
+        for ((v, s), c) in x.iter().zip(s).zip(c) {
+            let (se, ce) = sin_cos_f64(*v);
+            assert_eq!(
+                (s.to_bits(), c.to_bits()),
+                (se.to_bits(), ce.to_bits()),
+                "x = {v:e}"
+            );
+        }
+    }
+
+    #[test]
+    fn f64_lanes_equal_the_scalar_routine_bit_for_bit() {
+        // Every octant and sign, zeros of both signs, tiny and edge arguments.
+        let n = 200_000;
+        for i in 0..n {
+            let x = -20.0 + 40.0 * (i as f64 / n as f64);
+            lanes_match_scalar(&[x, -x, x * 0.37, x * 7.1, x + 1e-9, x * 25.0]);
+        }
+        lanes_match_scalar(&[
+            0.0,
+            -0.0,
+            1e-300,
+            -1e-300,
+            F64_FAST_MAX_RAD,
+            -F64_FAST_MAX_RAD,
+        ]);
+        // Arguments whose `|x|·4/π` rounds to an integer, and their neighbours: the octant
+        // index's ties (an odd integer is where rounding to even and the truncation differ).
+        for k in 0..=600u32 {
+            let x = f64::from(k) * core::f64::consts::FRAC_PI_4;
+            let (lo, hi) = (
+                f64::from_bits(x.to_bits() - 1),
+                f64::from_bits(x.to_bits() + 1),
+            );
+            lanes_match_scalar(&[x, -x, lo, hi, -lo, -hi]);
+        }
+        // Out of the fast range or non-finite in any lane: every lane as the scalar routine.
+        let ([s0, s1, s2], [c0, c1, c2]) = sin_cos_f64_lanes(&[0.3, 1.0e4, f64::NAN]);
+        assert_eq!((s0, c0), sin_cos_f64(0.3));
+        assert_eq!((s1, c1), sin_cos_f64(1.0e4));
+        assert!(s2.is_nan() && c2.is_nan());
+        let ([s0, s1], [c0, c1]) = sin_cos_lanes(&[0.25f32, -3.0]);
+        assert_eq!((s1, c1), sin_cos_f32(-3.0));
+        assert_eq!((s0, c0), sin_cos_f32(0.25));
+    }
+
     #[test]
     fn generic_dispatch() {
         let x = 0.731_f64;
@@ -256,6 +393,13 @@ mod tests {
             let (se, ce) = x.sin_cos();
             let tol = F64_MAX_ABS_ERROR + 0.5 * f64::EPSILON;
             prop_assert!((s - se).abs() <= tol && (c - ce).abs() <= tol, "{x}");
+        }
+
+        #[test]
+        fn f64_lanes_equal_the_scalar_routine_random(
+            x in prop::array::uniform6(-F64_FAST_MAX_RAD..=F64_FAST_MAX_RAD),
+        ) {
+            lanes_match_scalar(&x);
         }
 
         #[test]
