@@ -402,16 +402,25 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         // non-finite row makes its filtered row non-finite too (`f + (r − f)k` with
         // `k = dt/(τ + dt) > 0` is `±∞` or NaN for `r = ±∞`, NaN; a restart copies `r`), so
         // testing the rows first as well (30 more elements) decided nothing more.
+        // The filtered rows are summed as they are formed, two lanes (pairs of entries), so
+        // the finiteness test costs one vector addition per pair instead of a second pass:
+        // a finite sum proves every entry finite, and only a non-finite one (also a finite
+        // overflow) is decided entry by entry (`crate::parts_finite`'s rule).
+        // (3 × 10 entries: whole pairs.)
+        let mut lanes = [T::zero(); 2];
         if filter_mode == Some(contact) {
             let k = dt / (cfg.filter_tau_s + dt);
-            for ((n, f), r) in next
+            let pairs = next
                 .h_filt
                 .as_mut_slice()
-                .iter_mut()
-                .zip(self.h_filt.as_slice())
-                .zip(rows.as_slice())
-            {
-                *n = *f + (*r - *f) * k;
+                .chunks_exact_mut(2)
+                .zip(self.h_filt.as_slice().chunks_exact(2))
+                .zip(rows.as_slice().chunks_exact(2));
+            for ((n, f), r) in pairs {
+                for (((n, f), r), acc) in n.iter_mut().zip(f).zip(r).zip(lanes.iter_mut()) {
+                    *n = *f + (*r - *f) * k;
+                    *acc += *n;
+                }
             }
             next.y_filt += (ys - next.y_filt) * k;
             next.since_restart_s += dt;
@@ -420,8 +429,12 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             next.y_filt = ys;
             next.filter_mode = Some(contact);
             next.since_restart_s = T::zero();
+            // A restart (rare) tests entry by entry.
+            lanes = [T::zero() / T::zero(); 2];
         }
-        if !(all_finite(next.h_filt.as_slice()) && all_finite(next.y_filt.as_slice())) {
+        let filt_finite = (lanes[0] + lanes[1] + next.y_filt.sum()).is_finite()
+            || (all_finite(next.h_filt.as_slice()) && all_finite(next.y_filt.as_slice()));
+        if !filt_finite {
             next.restart_filters();
             next.cov = self.cov;
             return;

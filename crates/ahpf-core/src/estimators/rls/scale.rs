@@ -116,10 +116,24 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             if !(denom > small) {
                 continue;
             }
-            let theta = self.theta + pcol * (w * (m0 - th) / denom);
-            let cov = self.cov - pcol * pcol.transpose() * (w / denom);
-            let cov = (cov + cov.transpose()) * T::from_subset(&0.5);
-            if theta.iter().all(|v| v.is_finite()) && cov.iter().all(|v| v.is_finite()) {
+            // `θ + p (w (m₀ − θ_i)/d)` and `P − (p pᵀ)(w/d)`, entry by entry over the plain
+            // arrays (nalgebra's outer product, its symmetrising average and iterator
+            // tests cost ~75 instructions per f64 cycle amortised; callgrind, paper preset).
+            // Entry `(r, c)` subtracts `(p_r p_c) k`, the same product as `(c, r)`, so `P`
+            // stays exactly symmetric and the average `(P + Pᵀ)/2` returned `P` bit for bit.
+            let (tk, k) = (w * (m0 - th) / denom, w / denom);
+            let [pc] = &pcol.data.0;
+            let mut theta = self.theta;
+            for (t, p) in theta.iter_mut().zip(pc) {
+                *t += *p * tk;
+            }
+            let mut cov = self.cov;
+            for (col, pj) in cov.data.0.iter_mut().zip(pc) {
+                for (x, pi) in col.iter_mut().zip(pc) {
+                    *x -= *pi * *pj * k;
+                }
+            }
+            if crate::all_finite(theta.as_slice()) && crate::all_finite(cov.as_slice()) {
                 self.theta = theta;
                 self.cov = cov;
                 self.cov_abs_bound = super::max_abs(self.cov.as_slice());
