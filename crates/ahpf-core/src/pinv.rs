@@ -141,12 +141,47 @@ pub fn damped_pinv3<T: RealField + Copy>(
     j: &Matrix3<T>,
     d: &Damping<T>,
 ) -> Result<Matrix3<T>, PinvError> {
+    damped_pinv3_warm(j, d, T::zero()).map(|(p, _)| p)
+}
+
+/// [`damped_pinv3`] with Newton warm-started from `mu_hint`, a guess of `σ₃²` (typically the
+/// value this returned for the previous control step's Jacobian; `0`: no guess), and the
+/// `σ₃²` found (`0` where the SVD form ran).
+///
+/// Any hint is safe: it is used only where it provably lies on the side of `μ₃` Newton
+/// converges from. On `[0, c₂/3]` the cubic `p` of step 1 is concave, and where also
+/// `p'(h) > 0`, `h` lies left of the larger critical point, so `p(h) < 0` means `h < μ₃` (a
+/// lower bound, like every Newton iterate from 0), and `p(h) > 0` means `μ₃ < h` below the
+/// smaller critical point, where the tangent at `h` lies above `p` and so meets zero left of
+/// `μ₃`: one Newton step from the right gives a lower bound. From a lower bound Newton
+/// increases monotonically to `μ₃` as from 0. With the previous step's `μ₃` (the Jacobian
+/// moves little in one period) it converges in two steps instead of about five. The result
+/// equals [`damped_pinv3`]'s to rounding (`tests/pinv.rs`); it is not always bit-identical,
+/// since Newton's last iterate can differ by an ulp.
+///
+/// # Errors
+/// As [`damped_pinv3`].
+pub fn damped_pinv3_warm<T: RealField + Copy>(
+    j: &Matrix3<T>,
+    d: &Damping<T>,
+    mu_hint: T,
+) -> Result<(Matrix3<T>, T), PinvError> {
     // No finiteness test here: a non-finite `J` makes `‖J‖_F²` non-finite, so the SVD-free
     // path returns `None` and the SVD form reports `NonFinite`.
-    match damped_pinv3_no_svd(j, d) {
-        Some(p) => Ok(p),
-        None => damped_pinv3_svd(j, d),
+    match no_svd(j, d, mu_hint) {
+        Some(r) => Ok(r),
+        None => svd_fallback(j, d),
     }
+}
+
+/// [`damped_pinv3_svd`] where [`damped_pinv3_warm`] falls back to it (rare: out of line).
+#[cold]
+#[inline(never)]
+fn svd_fallback<T: RealField + Copy>(
+    j: &Matrix3<T>,
+    d: &Damping<T>,
+) -> Result<(Matrix3<T>, T), PinvError> {
+    damped_pinv3_svd(j, d).map(|p| (p, T::zero()))
 }
 
 /// Steps 1–3 of [`damped_pinv3`] alone: `Some(J†)` from the inverse or the rank-one
@@ -157,6 +192,16 @@ pub fn damped_pinv3_no_svd<T: RealField + Copy>(
     j: &Matrix3<T>,
     d: &Damping<T>,
 ) -> Option<Matrix3<T>> {
+    no_svd(j, d, T::zero()).map(|(p, _)| p)
+}
+
+/// [`damped_pinv3_no_svd`] warm-started as [`damped_pinv3_warm`], with the `μ₃` found.
+#[inline]
+fn no_svd<T: RealField + Copy>(
+    j: &Matrix3<T>,
+    d: &Damping<T>,
+    mu_hint: T,
+) -> Option<(Matrix3<T>, T)> {
     let zero = T::zero();
     let two = T::one() + T::one();
     let three = two + T::one();
@@ -172,9 +217,9 @@ pub fn damped_pinv3_no_svd<T: RealField + Copy>(
     if !(c2.is_finite() && c1.is_finite() && c0.is_finite() && c1 > eps.sqrt() * c2 * c2) {
         return None;
     }
-    let inverse = || {
+    let inverse = |mu: T| {
         let inv = cof.transpose() / det;
-        crate::all_finite(inv.as_slice()).then_some(inv)
+        crate::all_finite(inv.as_slice()).then_some((inv, mu))
     };
     // Step 1: Newton on p(μ) = ((μ − c₂)μ + c₁)μ − c₀ from 0; first iterate c₀/c₁.
     // The first iterate is a lower bound of μ₃ and the undamped test is monotone in σ, so
@@ -184,7 +229,23 @@ pub fn damped_pinv3_no_svd<T: RealField + Copy>(
     // damped common case pays one `exp` instead of two.
     let mut mu = c0 / c1;
     if clearly_undamped(mu.sqrt(), d) {
-        return inverse();
+        return inverse(mu);
+    }
+    // Warm start ([`damped_pinv3_warm`]): a better lower bound than the first iterate.
+    let h = mu_hint;
+    if h > mu && h < c2 / three {
+        let p = ((h - c2) * h + c1) * h - c0;
+        let dp = (three * h - two * c2) * h + c1;
+        if dp > zero {
+            if p <= zero {
+                mu = h;
+            } else {
+                let from_right = h - p / dp;
+                if from_right > mu {
+                    mu = from_right;
+                }
+            }
+        }
     }
     let mut converged = false;
     for _ in 0..NEWTON_MAX_ITER {
@@ -209,7 +270,7 @@ pub fn damped_pinv3_no_svd<T: RealField + Copy>(
     // σ₃ damped is the common case here: the exact test's λ(σ₃) is the one step 3 needs.
     let (s3_undamped, lam) = undamped_exact(s3, d);
     if s3_undamped {
-        return inverse();
+        return inverse(mu);
     }
     // Step 2: σ₂ must be undamped.
     let sum12 = c2 - mu;
@@ -248,7 +309,7 @@ pub fn damped_pinv3_no_svd<T: RealField + Copy>(
     let detb = det_from(&b, &cofb);
     let gain = sig / (s3 * s3 + lam * lam);
     let out = cofb.transpose() / detb + v * u.transpose() * (gain - T::one() / t);
-    crate::all_finite(out.as_slice()).then_some(out)
+    crate::all_finite(out.as_slice()).then_some((out, mu))
 }
 
 /// Eq. 27 evaluated through the SVD unconditionally (reference path, also used by tests).

@@ -17,7 +17,9 @@ use std::sync::mpsc;
 use std::time::Duration;
 
 use ahpf_core::kinematics::jacobian;
-use ahpf_core::pinv::{Damping, PinvError, damped_pinv3, damped_pinv3_no_svd, damped_pinv3_svd};
+use ahpf_core::pinv::{
+    Damping, PinvError, damped_pinv3, damped_pinv3_no_svd, damped_pinv3_svd, damped_pinv3_warm,
+};
 use common::*;
 use nalgebra::{Matrix3, RealField, Rotation3, Vector3};
 use proptest::prelude::*;
@@ -237,6 +239,67 @@ fn check_rank_one_path<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {
 both!(
     rank_one_path_equals_svd_form_inside_and_outside_the_damped_region,
     check_rank_one_path,
+    1e-12,
+    5e-5
+);
+
+/// Newton warm-started from any hint (`damped_pinv3_warm`) gives the cold start's result to
+/// rounding: hints from the previous control step (the `σ₃²` the warm routine returned for a
+/// nearby Jacobian, above or below the new root), anywhere in `[0, 10]`, and garbage
+/// (negative, `±∞`, NaN). The `σ₃²` it returns is the independent SVD's wherever the SVD-free
+/// path ran with σ₃ damped.
+fn check_warm_start<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {
+    let near = (matrices(0.3, 3.0), 0.0..0.25f64).prop_map(|(m, s3)| {
+        let (mut sigma, u, v) = jacobi_svd(&m);
+        let imin = sigma.imin();
+        sigma[imin] = s3;
+        u * Matrix3::from_diagonal(&sigma) * v.transpose()
+    });
+    let strat = (
+        prop_oneof![near, arm_jacobians()],
+        prop::array::uniform9(-1e-3..1e-3f64),
+        0u8..5,
+        0.0..10.0f64,
+    );
+    let sup = gain_sup();
+    let warm_roots = std::cell::Cell::new(0u32);
+    run_prop(name, 4096, tol, strat, |(m, dm, kind, any)| {
+        let (mt, m64) = rounded::<T>(&m);
+        let d = paper_damping::<T>();
+        let cold = to64(&damped_pinv3(&mt, &d).expect("finite"));
+        // The previous step's Jacobian: this one moved by up to 1e-3 per entry.
+        let (prev, _) = rounded::<T>(&(m + Matrix3::from_iterator(dm)));
+        let hint: T = match kind {
+            0 => damped_pinv3_warm(&prev, &d, T::zero()).expect("finite").1,
+            1 => t::<T>(any),
+            2 => t::<T>(-any),
+            3 => t::<T>(if any > 5.0 {
+                f64::INFINITY
+            } else {
+                f64::NEG_INFINITY
+            }),
+            _ => t::<T>(f64::NAN),
+        };
+        let (warm, mu) = damped_pinv3_warm(&mt, &d, hint).expect("finite");
+        let warm = to64(&warm);
+        let sv = singular_values_ref(&m64);
+        let mut err = (warm - cold).amax() / sup;
+        if damped_pinv3_no_svd(&mt, &d).is_some() && !undamped_in::<T>(sv[2]) {
+            // σ₃² to the accuracy `c₁`'s rounding allows: relative to σ₁².
+            let mu: f64 = mu.into();
+            err = err.max((mu - sv[2] * sv[2]).abs() / (sv[0] * sv[0]));
+            if kind == 0 {
+                warm_roots.set(warm_roots.get() + 1);
+            }
+        }
+        err
+    });
+    // The realistic case ran often enough to mean something.
+    assert!(warm_roots.get() >= 300, "{}", warm_roots.get());
+}
+both!(
+    warm_started_newton_equals_the_cold_start_for_any_hint,
+    check_warm_start,
     1e-12,
     5e-5
 );

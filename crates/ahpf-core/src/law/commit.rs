@@ -65,6 +65,8 @@ pub(super) struct Outcome<T: RealField + Copy> {
     pub(super) approach_m: T,
     /// The pseudoinverses of eq. 27.
     pub(super) jpinv: [Matrix3<T>; 2],
+    /// `σ₃²` of each pseudoinverse, Newton's warm start next step.
+    pub(super) pinv_mu3: [T; 2],
     /// The tangent projector (identity when unused).
     pub(super) projector: Matrix3<T>,
     /// The adaptation wrote the spare estimates (AHPF): committed with the step.
@@ -109,6 +111,7 @@ impl<T: RealField + Copy> Outcome<T> {
             wrench_delay,
             approach_m,
             jpinv,
+            pinv_mu3,
             projector,
             adapted,
             dt,
@@ -172,12 +175,14 @@ impl<T: RealField + Copy> Outcome<T> {
                 let ([j0, j1], [d0, d1]) = (jpinv, &mut p.jd_pinv);
                 *d0 = j0;
                 *d1 = j1;
+                p.pinv_mu3 = pinv_mu3;
                 p.rt_jt = c;
                 p.projector = projector;
             }
             None => {
                 state.prev = Some(Previous {
                     jd_pinv: jpinv,
+                    pinv_mu3,
                     rt_jt: c,
                     projector,
                 })

@@ -73,6 +73,9 @@ pub struct Diagnostics<T: RealField + Copy> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Previous<T: RealField + Copy> {
     pub(crate) jd_pinv: [Matrix3<T>; 2],
+    /// `σ₃²` of each arm's pseudoinverse (`0`: none), Newton's warm start
+    /// ([`crate::pinv::damped_pinv3_warm`]).
+    pub(crate) pinv_mu3: [T; 2],
     pub(crate) rt_jt: Vector3<T>,
     pub(crate) projector: Matrix3<T>,
 }

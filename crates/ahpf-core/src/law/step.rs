@@ -10,7 +10,7 @@ use crate::config::{
 use crate::error::StepError;
 use crate::estimators::contact_force_estimate;
 use crate::grasp::GraspGeometry;
-use crate::pinv::damped_pinv3;
+use crate::pinv::damped_pinv3_warm;
 use crate::regressors::{
     arm_dynamics_regressors, contact_regressor_with, internal_regressor_with, object_parameters,
     object_regressor_with,
@@ -222,10 +222,14 @@ impl<T: RealField + Copy> Controller<T> {
             state.step_trig = Some(trig);
         }
         let jhat = cfg.arm.jacobian_with(&trig, &state.est.get().theta_k);
-        let jpinv = [
-            damped_pinv3(&jhat[0], &g.damping).map_err(|_| StepError::PseudoinverseFailed(0))?,
-            damped_pinv3(&jhat[1], &g.damping).map_err(|_| StepError::PseudoinverseFailed(1))?,
-        ];
+        // Newton for σ₃² warm-started from the previous step's (`pinv::damped_pinv3_warm`).
+        let [h0, h1] = state.prev.as_ref().map_or([zero; 2], |p| p.pinv_mu3);
+        let (jp0, mu0) = damped_pinv3_warm(&jhat[0], &g.damping, h0)
+            .map_err(|_| StepError::PseudoinverseFailed(0))?;
+        let (jp1, mu1) = damped_pinv3_warm(&jhat[1], &g.damping, h1)
+            .map_err(|_| StepError::PseudoinverseFailed(1))?;
+        let jpinv = [jp0, jp1];
+        let pinv_mu3 = [mu0, mu1];
         let xe_hat_dot = join(&(jhat[0] * qds[0]), &(jhat[1] * qds[1]));
         let xd_t_hat = geom.w * xe_hat_dot;
 
@@ -501,6 +505,7 @@ impl<T: RealField + Copy> Controller<T> {
             wrench_delay,
             approach_m,
             jpinv,
+            pinv_mu3,
             projector,
             adapted: adaptive,
             dt,
