@@ -506,17 +506,32 @@ mod compact {
             .prop_map(|(h, p1, p2)| LambdaMap { h, p: [p1, p2] })
     }
 
+    /// `|compact − dense| ≤ 16 ε (|M| |x|)` entry by entry: a sum of at most 14 products in
+    /// any order is within `14 ε` of the exact `Mx` relative to `|M||x|`, so two orders are
+    /// within twice that. Returns the largest error in units of that bound.
+    fn rounding<const R: usize, const C: usize>(
+        compact: &SVector<f64, R>,
+        m: &nalgebra::SMatrix<f64, R, C>,
+        x: &SVector<f64, C>,
+    ) -> f64 {
+        let dense = m * x;
+        let scale = m.abs() * x.abs();
+        (0..R)
+            .map(|i| (compact[i] - dense[i]).abs() / (16.0 * f64::EPSILON * scale[i]).max(1e-300))
+            .fold(0.0, f64::max)
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(2000))]
 
-        // The compact products skip only structurally zero terms and keep nalgebra's summation
-        // order, so they equal the dense products exactly (`==`: up to the sign of a zero).
+        // The compact products factorise over the structure (shared rows and columns), so
+        // they sum in another order than the dense products: equal to rounding.
         #[test]
         fn lambda_products_equal_dense(l in lambda(), th in entries::<7>(), s in entries::<6>()) {
             let th = SVector::<f64, 7>::from(th);
             let s = Vector6::from(s);
-            prop_assert_eq!(l.mul(&th), l.matrix() * th);
-            prop_assert_eq!(l.tr_mul(&s), l.matrix().transpose() * s);
+            prop_assert!(rounding(&l.mul(&th), &l.matrix(), &th) <= 1.0);
+            prop_assert!(rounding(&l.tr_mul(&s), &l.matrix().transpose(), &s) <= 1.0);
         }
 
         #[test]
@@ -526,8 +541,8 @@ mod compact {
             let y = ObjectRegressor { mass: m, inertia: i };
             let th = SVector::<f64, 14>::from(th);
             let s = Vector6::from(s);
-            prop_assert_eq!(y.mul(&th), y.matrix() * th);
-            prop_assert_eq!(y.tr_mul(&s), y.matrix().transpose() * s);
+            prop_assert!(rounding(&y.mul(&th), &y.matrix(), &th) <= 1.0);
+            prop_assert!(rounding(&y.tr_mul(&s), &y.matrix().transpose(), &s) <= 1.0);
         }
 
         #[test]
@@ -538,24 +553,25 @@ mod compact {
             let y = ArmRegressor { a, y4, y5, y6, g };
             let th = SVector::<f64, 9>::from(th);
             let s = Vector3::from(s);
-            prop_assert_eq!(y.mul(&th), y.matrix() * th);
-            prop_assert_eq!(y.tr_mul(&s), y.matrix().transpose() * s);
+            prop_assert!(rounding(&y.mul(&th), &y.matrix(), &th) <= 1.0);
+            prop_assert!(rounding(&y.tr_mul(&s), &y.matrix().transpose(), &s) <= 1.0);
         }
     }
 
-    /// The test above can fail: a product in another summation order differs in the last bits
-    /// for some inputs.
+    /// The tests above can fail: a product that drops or misplaces one term is far outside the
+    /// rounding bound.
     #[test]
-    fn reassociation_would_be_caught() {
+    fn a_misplaced_term_would_be_caught() {
         let mut runner = proptest::test_runner::TestRunner::deterministic();
-        let found = (0..2000).any(|_| {
+        let found = (0..200).all(|_| {
             let l = lambda().new_tree(&mut runner).map(|t| t.current());
             let s = entries::<6>().new_tree(&mut runner).map(|t| t.current());
             let (Ok(l), Ok(s)) = (l, s) else { return false };
             let s = Vector6::from(s);
-            let [h1, h2] = l.h;
-            let reassoc = h1 * (s[0] + s[1] + s[2]) + h2 * (s[3] + s[4] + s[5]);
-            reassoc != l.tr_mul(&s)[0]
+            let mut wrong = l.tr_mul(&s);
+            // `p₂` applied to `s₀` only (the `s₁` term dropped).
+            wrong[2] = l.p[0][1] * s[0];
+            rounding(&wrong, &l.matrix().transpose(), &s) > 1.0
         });
         assert!(found);
     }

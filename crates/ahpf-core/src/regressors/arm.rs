@@ -52,9 +52,9 @@ pub fn arm_dynamics_regressors<T: RealField + Copy>(
 /// `a₁(1,0,0)`, `a₂(1,1,0)`, `a₃(1,1,1)`, `(y4₁, y4₂, 0)`, `(y5₁, y5₂, y5₂)`, `(y6₁, y6₁, y6₃)`,
 /// `g₁(1,0,0)`, `g₂(1,1,0)`, `g₃(1,1,1)`.
 ///
-/// [`Self::mul`] and [`Self::tr_mul`] give `Y_d θ` and `Y_dᵀ s` with the products of the
-/// dense 3×9 matrix ([`Self::matrix`]) in nalgebra's summation order, minus the terms that are
-/// structurally zero: the same numbers (up to the sign of a zero result), a third of the work.
+/// [`Self::mul`] and [`Self::tr_mul`] give `Y_d θ` and `Y_dᵀ s` from these entries alone,
+/// factorised over the shared columns (the dense 3×9 product of [`Self::matrix`] to rounding:
+/// `tests/regressors.rs`), under half the work of the dense one.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ArmRegressor<T> {
     /// `(a₁, a₂, a₃)`: partial sums of `q̈_r` (columns 1–3).
@@ -93,7 +93,8 @@ impl<T: RealField + Copy> ArmRegressor<T> {
         ]))
     }
 
-    /// `Y_d θ` (N·m for `θ = θ_d`).
+    /// `Y_d θ` (N·m for `θ = θ_d`), factorised: the terms of joint 3 are shared by joint 2,
+    /// those of joint 2 by joint 1 (12 multiplications instead of the dense 27).
     #[inline]
     pub fn mul(&self, th: &SVector<T, ARM_DYN_PARAMS>) -> Vector3<T> {
         let [a1, a2, a3] = self.a;
@@ -102,22 +103,17 @@ impl<T: RealField + Copy> ArmRegressor<T> {
         let [y6_1, y6_3] = self.y6;
         let [g1, g2, g3] = self.g;
         let [[t0, t1, t2, t3, t4, t5, t6, t7, t8]] = th.data.0;
+        let (all3, y5t) = (a3 * t2 + g3 * t8, y5_2 * t4);
+        let from2 = (all3 + a2 * t1) + (g2 * t7 + y6_1 * t5);
         Vector3::new(
-            a1 * t0
-                + a2 * t1
-                + a3 * t2
-                + y4_1 * t3
-                + y5_1 * t4
-                + y6_1 * t5
-                + g1 * t6
-                + g2 * t7
-                + g3 * t8,
-            a2 * t1 + a3 * t2 + y4_2 * t3 + y5_2 * t4 + y6_1 * t5 + g2 * t7 + g3 * t8,
-            a3 * t2 + y5_2 * t4 + y6_3 * t5 + g3 * t8,
+            from2 + (a1 * t0 + g1 * t6) + (y4_1 * t3 + y5_1 * t4),
+            from2 + (y4_2 * t3 + y5t),
+            all3 + (y5t + y6_3 * t5),
         )
     }
 
-    /// `Y_dᵀ s` (one arm's block of the sliding variable, rad/s).
+    /// `Y_dᵀ s` (one arm's block of the sliding variable, rad/s), on the partial sums of `s`
+    /// (12 multiplications instead of the dense 27).
     #[inline]
     pub fn tr_mul(&self, s: &Vector3<T>) -> SVector<T, ARM_DYN_PARAMS> {
         let [a1, a2, a3] = self.a;
@@ -126,16 +122,18 @@ impl<T: RealField + Copy> ArmRegressor<T> {
         let [y6_1, y6_3] = self.y6;
         let [g1, g2, g3] = self.g;
         let (s0, s1, s2) = (s.x, s.y, s.z);
+        let (s01, s12) = (s0 + s1, s1 + s2);
+        let s012 = s01 + s2;
         SVector::from_array_storage(ArrayStorage([[
             a1 * s0,
-            a2 * s0 + a2 * s1,
-            a3 * s0 + a3 * s1 + a3 * s2,
+            a2 * s01,
+            a3 * s012,
             y4_1 * s0 + y4_2 * s1,
-            y5_1 * s0 + y5_2 * s1 + y5_2 * s2,
-            y6_1 * s0 + y6_1 * s1 + y6_3 * s2,
+            y5_1 * s0 + y5_2 * s12,
+            y6_1 * s01 + y6_3 * s2,
             g1 * s0,
-            g2 * s0 + g2 * s1,
-            g3 * s0 + g3 * s1 + g3 * s2,
+            g2 * s01,
+            g3 * s012,
         ]]))
     }
 }

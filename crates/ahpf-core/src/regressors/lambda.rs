@@ -37,9 +37,9 @@ fn lambda_from_trig<T: RealField + Copy>(t: &[LinkTrig<T>; 2], v: &Vector6<T>) -
 /// i (rows 3i..3i+3) column 0 is `h_i 𝟙₃` and the column of `l_ij` is `𝟙_j p_ij`
 /// (`𝟙_j` = ones in the rows of joints 1..j).
 ///
-/// [`Self::mul`] and [`Self::tr_mul`] give `Λθ` and `Λᵀs` with the products of the dense matrix
-/// ([`Self::matrix`]) in nalgebra's summation order, minus the structurally zero terms: the same
-/// numbers (up to the sign of a zero result) for 15 instead of 42 multiplications.
+/// [`Self::mul`] and [`Self::tr_mul`] give `Λθ` and `Λᵀs` from these entries alone, factorised
+/// over the shared rows and columns: the dense product of [`Self::matrix`] to rounding
+/// (`tests/regressors.rs`), for 8 instead of 42 multiplications.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LambdaMap<T> {
     /// `(h₁, h₂)`: the moment rows `v^i_θ`.
@@ -66,40 +66,20 @@ impl<T: RealField + Copy> LambdaMap<T> {
         ]))
     }
 
-    /// `Λθ` (joint torques, N·m, for `θ = ϑ` and `v` a wrench pair).
+    /// `Λθ` (joint torques, N·m, for `θ = ϑ` and `v` a wrench pair), factorised: joint j's
+    /// torque is joint j+1's plus link j's term (8 multiplications instead of the dense 42).
     #[inline]
     pub fn mul(&self, th: &SVector<T, 7>) -> Vector6<T> {
         let [h1, h2] = self.h;
         let [[p1, p2, p3], [r1, r2, r3]] = self.p;
         let [[t0, t1, t2, t3, t4, t5, t6]] = th.data.0;
-        Vector6::new(
-            h1 * t0 + p1 * t1 + p2 * t2 + p3 * t3,
-            h1 * t0 + p2 * t2 + p3 * t3,
-            h1 * t0 + p3 * t3,
-            h2 * t0 + r1 * t4 + r2 * t5 + r3 * t6,
-            h2 * t0 + r2 * t5 + r3 * t6,
-            h2 * t0 + r3 * t6,
-        )
+        let (u3, w3) = (h1 * t0 + p3 * t3, h2 * t0 + r3 * t6);
+        let (u2, w2) = (u3 + p2 * t2, w3 + r2 * t5);
+        Vector6::new(u2 + p1 * t1, u2, u3, w2 + r1 * t4, w2, w3)
     }
 
-    /// `acc + Λθ` accumulated term by term after `acc` (the order of a product with `[A, Λ]`
-    /// whose first block gave `acc`).
-    #[inline]
-    fn mul_after(&self, acc: &Vector6<T>, th: &[T; 7]) -> Vector6<T> {
-        let [h1, h2] = self.h;
-        let [[p1, p2, p3], [r1, r2, r3]] = self.p;
-        let [t0, t1, t2, t3, t4, t5, t6] = *th;
-        Vector6::new(
-            acc[0] + h1 * t0 + p1 * t1 + p2 * t2 + p3 * t3,
-            acc[1] + h1 * t0 + p2 * t2 + p3 * t3,
-            acc[2] + h1 * t0 + p3 * t3,
-            acc[3] + h2 * t0 + r1 * t4 + r2 * t5 + r3 * t6,
-            acc[4] + h2 * t0 + r2 * t5 + r3 * t6,
-            acc[5] + h2 * t0 + r3 * t6,
-        )
-    }
-
-    /// `Λᵀs` (per lumped length, for `s` a joint-space 6-vector).
+    /// `Λᵀs` (per lumped length, for `s` a joint-space 6-vector), on the partial sums of `s`
+    /// (8 multiplications instead of the dense 42).
     #[inline]
     pub fn tr_mul(&self, s: &Vector6<T>) -> SVector<T, 7> {
         SVector::from_array_storage(ArrayStorage([self.tr_mul_array(s)]))
@@ -110,20 +90,22 @@ impl<T: RealField + Copy> LambdaMap<T> {
         let [h1, h2] = self.h;
         let [[p1, p2, p3], [r1, r2, r3]] = self.p;
         let [[s0, s1, s2, s3, s4, s5]] = s.data.0;
+        let (s01, s34) = (s0 + s1, s3 + s4);
+        let (s012, s345) = (s01 + s2, s34 + s5);
         [
-            h1 * s0 + h1 * s1 + h1 * s2 + h2 * s3 + h2 * s4 + h2 * s5,
+            h1 * s012 + h2 * s345,
             p1 * s0,
-            p2 * s0 + p2 * s1,
-            p3 * s0 + p3 * s1 + p3 * s2,
+            p2 * s01,
+            p3 * s012,
             r1 * s3,
-            r2 * s3 + r2 * s4,
-            r3 * s3 + r3 * s4 + r3 * s5,
+            r2 * s34,
+            r3 * s345,
         ]
     }
 }
 
 /// The object regressor `Y_Jod = [Λ(P w_m), Λ(P w_I)]` (eq. 38, [`object_regressor`]) as its two
-/// compact blocks; products as [`LambdaMap`]'s, in the dense 6×14 product's order.
+/// compact blocks; products as [`LambdaMap`]'s.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ObjectRegressor<T> {
     /// `Λ(P w_m)` (columns 0–6, the mass parameters).
@@ -147,11 +129,9 @@ impl<T: RealField + Copy> ObjectRegressor<T> {
     #[inline]
     pub fn mul(&self, th: &SVector<T, 14>) -> Vector6<T> {
         let [[t0, t1, t2, t3, t4, t5, t6, t7, t8, t9, t10, t11, t12, t13]] = th.data.0;
-        let acc = self.mass.mul(&SVector::from_array_storage(ArrayStorage([[
-            t0, t1, t2, t3, t4, t5, t6,
-        ]])));
-        self.inertia
-            .mul_after(&acc, &[t7, t8, t9, t10, t11, t12, t13])
+        let mass = SVector::from_array_storage(ArrayStorage([[t0, t1, t2, t3, t4, t5, t6]]));
+        let inertia = SVector::from_array_storage(ArrayStorage([[t7, t8, t9, t10, t11, t12, t13]]));
+        self.mass.mul(&mass) + self.inertia.mul(&inertia)
     }
 
     /// `Y_Jodᵀ s`.
