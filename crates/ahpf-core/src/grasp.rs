@@ -69,6 +69,46 @@ pub fn grasp_matrix<T: RealField + Copy>(r1: &Vector2<T>, r2: &Vector2<T>) -> SM
     j
 }
 
+/// `J_o M` for the grasp matrix of `r₁`, `r₂` (eq. 3) from its structure: block i is
+/// `[[1, 0, −r_y], [0, 1, r_x], [0, 0, 1]]`, so its rows of the product are `M₀ − r_y M₂`,
+/// `M₁ + r_x M₂` and `M₂` (`Mₖ` the rows of `M`). The dense product's numbers: its terms with
+/// the ones and zeros are exact (up to the sign of a zero), for 12 instead of 54
+/// multiplications.
+#[inline]
+fn grasp_times<T: RealField + Copy>(
+    r1: &Vector2<T>,
+    r2: &Vector2<T>,
+    m: &Matrix3<T>,
+) -> SMatrix<T, 6, 3> {
+    let mut out = SMatrix::<T, 6, 3>::zeros();
+    for (mut col, mc) in out.column_iter_mut().zip(m.column_iter()) {
+        let (m0, m1, m2) = (mc.x, mc.y, mc.z);
+        col.copy_from_slice(&[
+            m0 + -r1.y * m2,
+            m1 + r1.x * m2,
+            m2,
+            m0 + -r2.y * m2,
+            m1 + r2.x * m2,
+            m2,
+        ]);
+    }
+    out
+}
+
+/// `M J_oᵀ` for the grasp matrix of `d₁`, `d₂`, by its structure as [`grasp_times`]: the
+/// columns of block i are `M⁰ − d_y M²`, `M¹ + d_x M²` and `M²` (`Mᵏ` the columns of `M`).
+#[inline]
+fn times_grasp_transpose<T: RealField + Copy>(
+    m: &Matrix3<T>,
+    d1: &Vector2<T>,
+    d2: &Vector2<T>,
+) -> SMatrix<T, 3, 6> {
+    let (c0, c1, c2) = (m.column(0), m.column(1), m.column(2));
+    let block = |d: &Vector2<T>| [c0 + c2 * -d.y, c1 + c2 * d.x, c2.into_owned()];
+    let ([a0, a1, a2], [b0, b1, b2]) = (block(d1), block(d2));
+    SMatrix::<T, 3, 6>::from_columns(&[a0, a1, a2, b0, b1, b2])
+}
+
 /// `(J_oᵀ J_o)⁻¹` for a grasp matrix built from `r₁`, `r₂`: always invertible, its
 /// determinant is `4(2 + |r₁|² + |r₂|²) − 2|r₁ + r₂|² ≥ 8`.
 #[inline]
@@ -180,7 +220,7 @@ impl<T: RealField + Copy> GraspGeometry<T> {
         let r2 = p2 - x_o;
         let rt = p_t - x_o;
         let j_o = grasp_matrix(&r1, &r2);
-        let p = j_o * gram_inverse(&r1, &r2);
+        let p = grasp_times(&r1, &r2, &gram_inverse(&r1, &r2));
         let (o, z) = (T::one(), T::zero());
         let tip_map = Matrix3::new(o, z, rt.y, z, o, -rt.x, z, z, o);
         let tip_map_inv = twist_transfer(&rt);
@@ -188,7 +228,7 @@ impl<T: RealField + Copy> GraspGeometry<T> {
         let d1 = r1 - rt;
         let d2 = r2 - rt;
         let g = grasp_matrix(&d1, &d2);
-        let w = (gram_inverse(&d1, &d2) * g.transpose()).into_owned();
+        let w = times_grasp_transpose(&gram_inverse(&d1, &d2), &d1, &d2);
         Self {
             r: [r1, r2, rt],
             j_o,
@@ -289,8 +329,27 @@ pub fn tip_wrench_at_com<T: RealField + Copy>(
 
 #[cfg(test)]
 mod tests {
-    use super::sqrt2;
-    use nalgebra::ComplexField;
+    use super::{gram_inverse, grasp_matrix, grasp_times, sqrt2, times_grasp_transpose};
+    use nalgebra::{ComplexField, Matrix3, Vector2};
+    use proptest::prelude::*;
+
+    proptest! {
+        // The structured products are the dense ones, number for number (`==`: up to the
+        // sign of a zero).
+        #[test]
+        fn structured_grasp_products_equal_the_dense_ones(
+            r in prop::array::uniform4(-2.0f64..2.0),
+            m in prop::array::uniform9(-50.0f64..50.0),
+        ) {
+            let (r1, r2) = (Vector2::new(r[0], r[1]), Vector2::new(r[2], r[3]));
+            let m = Matrix3::from_column_slice(&m);
+            let j = grasp_matrix(&r1, &r2);
+            prop_assert_eq!(grasp_times(&r1, &r2, &m), j * m);
+            prop_assert_eq!(times_grasp_transpose(&m, &r1, &r2), m * j.transpose());
+            let g = gram_inverse(&r1, &r2);
+            prop_assert_eq!(grasp_times(&r1, &r2, &g), j * g);
+        }
+    }
 
     #[test]
     fn sqrt2_constant_is_the_rounded_square_root() {
