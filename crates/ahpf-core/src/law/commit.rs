@@ -188,7 +188,7 @@ impl<T: RealField + Copy> Outcome<T> {
                 })
             }
         }
-        state.bound_time_s = state.bound_time_s.add(&at_bound, dt);
+        state.bound_time_s.add(&at_bound, dt);
         state.steps = state.steps.wrapping_add(1);
         // The wrench fusion's next state was computed by the preprocessing from the pre-step
         // estimates (`estimators::sensing`); it is told the torque applied next and

@@ -22,7 +22,7 @@ pub fn contact_integral<T: RealField + Copy>(
     let imax = lim.max_force_integral_ns;
     let grown = prev_ns + dl_t_n * dt_s;
     if in_contact {
-        grown.max(-imax).min(imax)
+        clamp(grown, imax)
     } else {
         let cap = if beta > zero {
             (lim.approach_speed_m_s / beta).min(imax)
@@ -30,7 +30,7 @@ pub fn contact_integral<T: RealField + Copy>(
             zero
         };
         if prev_ns.abs() <= cap {
-            grown.max(-cap).min(cap)
+            clamp(grown, cap)
         } else {
             prev_ns / (T::one() + lim.contact_integral_leak_per_s * dt_s)
         }
@@ -46,5 +46,14 @@ pub fn internal_integral<T: RealField + Copy>(
     dt_s: T,
     max_ns: T,
 ) -> Vector3<T> {
-    (prev_ns + dl_i_n * dt_s).map(|v| v.max(-max_ns).min(max_ns))
+    (prev_ns + dl_i_n * dt_s).map(|v| clamp(v, max_ns))
+}
+
+/// `v` limited to `[−m, m]` by selects: two instructions a bound where `max`/`min` cost
+/// several for their NaN rule, and a NaN stays NaN (then the torque is not finite and the step
+/// fails) instead of becoming `−m`.
+#[inline]
+fn clamp<T: RealField + Copy>(v: T, m: T) -> T {
+    let y = if v < -m { -m } else { v };
+    if y > m { m } else { y }
 }

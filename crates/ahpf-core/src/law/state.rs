@@ -134,20 +134,29 @@ impl<T: RealField + Copy> BoundTimes<T> {
         }
     }
 
-    pub(crate) fn add(&self, at: &AtBound, dt: T) -> Self {
-        let f = |t: T, b: bool| if b { t + dt } else { t };
-        Self {
-            theta_k: f(self.theta_k, at.theta_k),
-            theta_d: [
-                f(self.theta_d[0], at.theta_d[0]),
-                f(self.theta_d[1], at.theta_d[1]),
-            ],
-            theta_jod: f(self.theta_jod, at.theta_jod),
-            theta_ft: f(self.theta_ft, at.theta_ft),
-            theta_fi: f(self.theta_fi, at.theta_fi),
-            mass: f(self.mass, at.mass),
-            com: f(self.com, at.com),
-            any: f(self.any, at.any()),
+    /// `dt` added to the time of every estimate `at` reports at a bound, in place: a test
+    /// and a branch per estimate, usually not taken (the returned copy of selects it replaced
+    /// cost 80 instructions per f64 cycle; callgrind, paper preset).
+    pub(crate) fn add(&mut self, at: &AtBound, dt: T) {
+        let mut any = false;
+        let mut add = |t: &mut T, b: bool| {
+            if b {
+                *t += dt;
+                any = true;
+            }
+        };
+        add(&mut self.theta_k, at.theta_k);
+        let [d0, d1] = &mut self.theta_d;
+        add(d0, at.theta_d[0]);
+        add(d1, at.theta_d[1]);
+        add(&mut self.theta_jod, at.theta_jod);
+        add(&mut self.theta_ft, at.theta_ft);
+        add(&mut self.theta_fi, at.theta_fi);
+        add(&mut self.mass, at.mass);
+        add(&mut self.com, at.com);
+        // `at.any()`, from the tests above.
+        if any {
+            self.any += dt;
         }
     }
 }

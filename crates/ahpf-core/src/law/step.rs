@@ -105,7 +105,13 @@ impl<T: RealField + Copy> Controller<T> {
         let rls_next = state.rls.spare();
         let (mlo, mhi) = cfg.bounds.mass_kg;
         let inertial = rls_next.estimate();
-        let mass_rls = inertial.mass_kg.max(mlo).min(mhi);
+        // Selects, not `max`/`min` (their NaN rule costs instructions): a NaN mass stays NaN
+        // and the RLS output test fails the step.
+        let mass_rls = {
+            let m = inertial.mass_kg;
+            let m = if m < mlo { mlo } else { m };
+            if m > mhi { mhi } else { m }
+        };
         // The object's rotation R(θ_o), once for the identified COM and eq. 19 (the same
         // product `RlsEstimator::com_world` forms).
         let rot_o = crate::grasp::rot2(theta_o);

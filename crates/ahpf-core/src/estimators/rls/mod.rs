@@ -394,7 +394,17 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             None => (acc, acc.z),
         };
         let (rows, ys) = sample_rows(cfg, p, s, &acc, omega, alpha, gravity, dt);
-        next.prev = Some(*s);
+        // Field by field into the slot (`Some(*s)` whole was a `memcpy` call).
+        match &mut next.prev {
+            Some(q) => {
+                q.x_t = s.x_t;
+                q.xd_t = s.xd_t;
+                q.p_e = s.p_e;
+                q.f_e = s.f_e;
+                q.normal = s.normal;
+            }
+            None => next.prev = Some(*s),
+        }
         let contact = s.normal.is_some();
         // Same first-order low-pass on both sides, restarted when the row set changes.
         // A sample whose rows overflow (wild rates or a tiny dt) restarts the filters instead
