@@ -66,12 +66,7 @@ impl<T: RealField + Copy> InternalBasis<T> {
             Vector6::new(z, z, l_m, z, z, -l_m) / r2,
             Vector6::new(w.x, w.y, -half_d, -w.x, -w.y, -half_d) / shear_norm,
         ]);
-        let l2 = l_m * l_m;
-        let measure = SMatrix::<T, 6, 3>::from_columns(&[
-            squeeze,
-            Vector6::new(z, z, T::one() / l_m, z, z, -T::one() / l_m) / r2,
-            Vector6::new(w.x, w.y, -half_d / l2, -w.x, -w.y, -half_d / l2) / shear_norm,
-        ]);
+        let measure = SMatrix::<T, 6, 3>::from_columns(&measure_columns(&u, d, l_m));
         // u̇ = ω w and ẇ = −ω u for a rigid grasp turning at ω.
         let apply_rate = SMatrix::<T, 6, 3>::from_columns(&[
             Vector6::new(-w.x, -w.y, z, w.x, w.y, z) / r2,
@@ -91,6 +86,27 @@ impl<T: RealField + Copy> InternalBasis<T> {
         self.measure.transpose() * f_e
     }
 
+    /// [`Self::components`] of the basis [`Self::from_chord`] would build, from its measuring
+    /// columns alone (the same numbers: the product's order, term by term).
+    #[inline]
+    pub(crate) fn components_from_chord(
+        dv: &Vector2<T>,
+        d: T,
+        l_m: T,
+        f_e: &Vector6<T>,
+    ) -> Vector3<T> {
+        let [c0, c1, c2] = measure_columns(&(dv / d), d, l_m);
+        // `Mᵀf` as nalgebra forms it: column j of `Mᵀ` (row j of `M`) times `f_j`, summed from
+        // `j = 0` in turn.
+        let dot = |c: &Vector6<T>| {
+            let ([cc], [ff]) = (&c.data.0, &f_e.data.0);
+            let mut terms = cc.iter().zip(ff).map(|(a, b)| *a * *b);
+            let first = terms.next().unwrap_or_else(T::zero);
+            terms.fold(first, |acc, t| acc + t)
+        };
+        Vector3::new(dot(&c0), dot(&c1), dot(&c2))
+    }
+
     /// `Ė_w` for an object turning at `omega` rad/s.
     #[inline]
     pub fn apply_dot(&self, omega: T) -> SMatrix<T, 6, 3> {
@@ -107,5 +123,51 @@ impl<T: RealField + Copy> InternalBasis<T> {
             e(0) * x.x + e(2) * x.z
         };
         Vector6::new(row(0), row(1), T::zero(), row(3), row(4), T::zero())
+    }
+}
+
+/// The columns of `E_m` (squeeze, moment, shear) for the unit grasp line `u`, grasp distance `d`
+/// (m) and length scale `l_m` (m).
+#[inline]
+fn measure_columns<T: RealField + Copy>(u: &Vector2<T>, d: T, l_m: T) -> [Vector6<T>; 3] {
+    let w = perp(u);
+    let z = T::zero();
+    let two = T::one() + T::one();
+    let r2 = crate::grasp::sqrt2::<T>();
+    let half_d = d / two;
+    let shear_norm = (two + half_d * half_d * two / (l_m * l_m)).sqrt();
+    let l2 = l_m * l_m;
+    [
+        Vector6::new(-u.x, -u.y, z, u.x, u.y, z) / r2,
+        Vector6::new(z, z, T::one() / l_m, z, z, -T::one() / l_m) / r2,
+        Vector6::new(w.x, w.y, -half_d / l2, -w.x, -w.y, -half_d / l2) / shear_norm,
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::InternalBasis;
+    use nalgebra::{Vector2, Vector6};
+    use proptest::prelude::*;
+
+    proptest! {
+        // The components from the measuring columns alone are the whole basis's, bit for bit.
+        #[test]
+        fn components_from_the_chord_equal_the_basis_components(
+            p in prop::array::uniform4(-1.0f64..1.0),
+            f in prop::array::uniform6(-100.0f64..100.0),
+            l_m in 0.05f64..2.0,
+        ) {
+            let dv = Vector2::new(p[0], p[1]) - Vector2::new(p[2], p[3]);
+            let d = dv.norm();
+            prop_assume!(InternalBasis::<f64>::is_defined(d, l_m));
+            let f = Vector6::from(f);
+            let full = InternalBasis::from_chord(&dv, d, l_m).components(&f);
+            let alone = InternalBasis::components_from_chord(&dv, d, l_m, &f);
+            prop_assert_eq!(
+                full.map(f64::to_bits),
+                alone.map(f64::to_bits)
+            );
+        }
     }
 }

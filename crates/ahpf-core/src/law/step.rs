@@ -172,9 +172,14 @@ impl<T: RealField + Copy> Controller<T> {
         if !InternalBasis::is_defined(chord_m, l_scale) {
             return Err(StepError::GraspInconsistent { distance_m: 0.0 });
         }
-        let basis = InternalBasis::from_chord(&chord, chord_m, l_scale);
+        // The whole basis only where the law controls every internal direction; the paper's
+        // law reports the components (`lambda_vec`) from the measuring basis alone.
+        let basis = (columns == 3).then(|| InternalBasis::from_chord(&chord, chord_m, l_scale));
         let lambda_i = geom.internal_force(&f_e6);
-        let lambda_vec = basis.components(&f_e6);
+        let lambda_vec = match &basis {
+            Some(b) => b.components(&f_e6),
+            None => InternalBasis::components_from_chord(&chord, chord_m, l_scale, &f_e6),
+        };
         let lambda_i_meas = if columns == 1 {
             Vector3::new(lambda_i, zero, zero)
         } else {
@@ -281,10 +286,9 @@ impl<T: RealField + Copy> Controller<T> {
             reference::tip_reference_velocity(&r.xd_td, &x_tilde, g.alpha, &c, g.beta, dl_ft);
 
         // Reference joint rates (eq. 26) and their derivative (eq. 28) without force derivatives.
-        let v_int = if columns == 1 {
-            geom.squeeze * (g.kappa * dl_fi.x)
-        } else {
-            basis.apply * (dl_fi * g.kappa)
+        let v_int = match &basis {
+            None => geom.squeeze * (g.kappa * dl_fi.x),
+            Some(b) => b.apply * (dl_fi * g.kappa),
         };
         let (qd_r, v) = reference::reference_joint_rates(&jpinv, &geom.g, &xd_tr, &v_int);
         let (jpinv_dot, c_dot, p_dot) = match &state.prev {
@@ -316,10 +320,9 @@ impl<T: RealField + Copy> Controller<T> {
             dl_t,
             dl_ft,
         );
-        let v_int_dot = if columns == 1 {
-            (geom.squeeze_dot(omega) * dl_fi.x + geom.squeeze * dl_i.x) * g.kappa
-        } else {
-            (basis.apply_dot_times(omega, &dl_fi) + basis.apply * dl_i) * g.kappa
+        let v_int_dot = match &basis {
+            None => (geom.squeeze_dot(omega) * dl_fi.x + geom.squeeze * dl_i.x) * g.kappa,
+            Some(b) => (b.apply_dot_times(omega, &dl_fi) + b.apply * dl_i) * g.kappa,
         };
         let v_dot = geom.g_dot_times(omega, &xd_tr) + geom.g * xdd_tr + v_int_dot;
         let qdd_r = reference::reference_joint_accelerations(&jpinv, &jpinv_dot, &v, &v_dot);
@@ -340,13 +343,9 @@ impl<T: RealField + Copy> Controller<T> {
         };
         // Y_fI θ̂_fI λ_I: the paper's one column, or Y_fI of the whole internal wrench E λ_I
         // (Y_fI is linear in the wrench, so this is Σ_j Y_fI(E_j) λ_I,j).
-        let (y_fi, y_fi_scale) = if columns == 1 {
-            (internal_regressor_with(&trig, &geom.squeeze), lam_i.x)
-        } else {
-            (
-                internal_regressor_with(&trig, &(basis.apply * lam_i)),
-                T::one(),
-            )
+        let (y_fi, y_fi_scale) = match &basis {
+            None => (internal_regressor_with(&trig, &geom.squeeze), lam_i.x),
+            Some(b) => (internal_regressor_with(&trig, &(b.apply * lam_i)), T::one()),
         };
         let y_ft = if force_on {
             let rjt = geom.tip_map_inv.transpose() * n3;
@@ -359,10 +358,13 @@ impl<T: RealField + Copy> Controller<T> {
         let est = state.est.get();
         let c_tau = if force_on { c } else { Vector3::zeros() };
         let dl_t_tau = if force_on { dl_t } else { zero };
-        let internal_e = if columns == 1 {
-            SMatrix::<T, 6, 3>::from_columns(&[geom.squeeze, Vector6::zeros(), Vector6::zeros()])
-        } else {
-            basis.apply
+        let internal_e = match &basis {
+            None => SMatrix::<T, 6, 3>::from_columns(&[
+                geom.squeeze,
+                Vector6::zeros(),
+                Vector6::zeros(),
+            ]),
+            Some(b) => b.apply,
         };
         let terms = torque::TorqueTerms {
             k_p_s: s * g.k_p,
