@@ -37,6 +37,35 @@ pub const F64_FAST_MAX_RAD: f64 = 512.0;
 /// `sin_cos`, itself within 0.5 ulp, at this bound plus 0.5 ulp).
 pub const F64_MAX_ABS_ERROR: f64 = 1.7e-16;
 
+// The f64 routines' constants: Cephes' published decimals (`sin.c`); each rounds to the f64 it
+// names. π/4 = DP1 + DP2 + DP3; DP1 and DP2 have 23 and 21 significant bits, so j·DP1 and j·DP2
+// are exact for j < 2³⁰.
+#[allow(clippy::excessive_precision, clippy::unreadable_literal)]
+mod f64_consts {
+    pub(super) const DP1: f64 = 7.853_981_256_484_985_351_56e-1;
+    pub(super) const DP2: f64 = 3.774_894_707_930_798_176_68e-8;
+    pub(super) const DP3: f64 = 2.695_151_429_079_059_526_45e-15;
+    pub(super) const FOUR_OVER_PI: f64 = 1.273_239_544_735_162_686_15;
+    /// The sine's minimax polynomial in `r²`, highest power first.
+    pub(super) const S: [f64; 6] = [
+        1.589_623_015_765_465_680_60e-10,
+        -2.505_074_776_285_780_728_66e-8,
+        2.755_731_362_138_572_452_13e-6,
+        -1.984_126_982_958_953_859_96e-4,
+        8.333_333_333_322_118_588_78e-3,
+        -1.666_666_666_666_663_072_95e-1,
+    ];
+    /// The cosine's.
+    pub(super) const C: [f64; 6] = [
+        -1.135_853_652_138_768_173_00e-11,
+        2.087_570_084_197_473_167_78e-9,
+        -2.755_731_417_929_673_881_12e-7,
+        2.480_158_728_885_170_453_48e-5,
+        -1.388_888_888_887_305_641_16e-3,
+        4.166_666_666_666_659_292_18e-2,
+    ];
+}
+
 /// `(sin x, cos x)`: [`sin_cos_f32`] when `T` is `f32`, [`sin_cos_f64`] when `T` is `f64`,
 /// else `T::sin_cos`.
 #[inline]
@@ -77,36 +106,14 @@ pub fn sin_cos_lanes<T: RealField + Copy, const N: usize>(x: &[T; N]) -> ([T; N]
 
 /// `(sin x, cos x)` in double precision, for the control cycle's angles (see the module
 /// documentation): Cephes' `sin`/`cos` polynomials after a three-part reduction by π/4.
-// The constants are Cephes' published decimals (`sin.c`); each rounds to the f64 it names.
-#[allow(clippy::excessive_precision, clippy::unreadable_literal)]
+// The constants are in `f64_consts`.
 #[inline]
 pub fn sin_cos_f64(x: f64) -> (f64, f64) {
+    use f64_consts::{C, DP1, DP2, DP3, FOUR_OVER_PI, S};
     let ax = x.abs();
     if !(ax <= F64_FAST_MAX_RAD) {
         return nalgebra::ComplexField::sin_cos(x);
     }
-    // π/4 = DP1 + DP2 + DP3; DP1 and DP2 have 23 and 21 significant bits, so j·DP1 and j·DP2
-    // are exact for j < 2³⁰.
-    const DP1: f64 = 7.853_981_256_484_985_351_56e-1;
-    const DP2: f64 = 3.774_894_707_930_798_176_68e-8;
-    const DP3: f64 = 2.695_151_429_079_059_526_45e-15;
-    const FOUR_OVER_PI: f64 = 1.273_239_544_735_162_686_15;
-    const S: [f64; 6] = [
-        1.589_623_015_765_465_680_60e-10,
-        -2.505_074_776_285_780_728_66e-8,
-        2.755_731_362_138_572_452_13e-6,
-        -1.984_126_982_958_953_859_96e-4,
-        8.333_333_333_322_118_588_78e-3,
-        -1.666_666_666_666_663_072_95e-1,
-    ];
-    const C: [f64; 6] = [
-        -1.135_853_652_138_768_173_00e-11,
-        2.087_570_084_197_473_167_78e-9,
-        -2.755_731_417_929_673_881_12e-7,
-        2.480_158_728_885_170_453_48e-5,
-        -1.388_888_888_887_305_641_16e-3,
-        4.166_666_666_666_659_292_18e-2,
-    ];
     // Octant index rounded up to even: r = |x| − jπ/4 ∈ [−π/4, π/4].
     let j = ((ax * FOUR_OVER_PI) as u32 + 1) & !1;
     let y = f64::from(j);
@@ -122,10 +129,10 @@ pub fn sin_cos_f64(x: f64) -> (f64, f64) {
 /// written without branches so the compiler evaluates two lanes per SSE2 instruction: one
 /// `(sin, cos)` pair of the six link angles costs about half of six scalar calls. Any lane
 /// outside the fast range (or non-finite) sends every lane through [`sin_cos_f64`].
-// The constants are those of `sin_cos_f64`.
-#[allow(clippy::excessive_precision, clippy::unreadable_literal)]
+// The constants are `sin_cos_f64`'s (`f64_consts`).
 #[inline]
 pub fn sin_cos_f64_lanes<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
+    use f64_consts::{C, DP1, DP2, DP3, FOUR_OVER_PI, S};
     let mut s = [0.0; N];
     let mut c = [0.0; N];
     // Bitwise, no early exit: one branch for all lanes.
@@ -138,27 +145,7 @@ pub fn sin_cos_f64_lanes<const N: usize>(x: &[f64; N]) -> ([f64; N], [f64; N]) {
         }
         return (s, c);
     }
-    const DP1: f64 = 7.853_981_256_484_985_351_56e-1;
-    const DP2: f64 = 3.774_894_707_930_798_176_68e-8;
-    const DP3: f64 = 2.695_151_429_079_059_526_45e-15;
-    const FOUR_OVER_PI: f64 = 1.273_239_544_735_162_686_15;
     const MAGIC: f64 = 4_503_599_627_370_496.0;
-    const S: [f64; 6] = [
-        1.589_623_015_765_465_680_60e-10,
-        -2.505_074_776_285_780_728_66e-8,
-        2.755_731_362_138_572_452_13e-6,
-        -1.984_126_982_958_953_859_96e-4,
-        8.333_333_333_322_118_588_78e-3,
-        -1.666_666_666_666_663_072_95e-1,
-    ];
-    const C: [f64; 6] = [
-        -1.135_853_652_138_768_173_00e-11,
-        2.087_570_084_197_473_167_78e-9,
-        -2.755_731_417_929_673_881_12e-7,
-        2.480_158_728_885_170_453_48e-5,
-        -1.388_888_888_887_305_641_16e-3,
-        4.166_666_666_666_659_292_18e-2,
-    ];
     for ((s, c), v) in s.iter_mut().zip(c.iter_mut()).zip(x) {
         let ax = v.abs();
         // `sin_cos_f64`'s even octant index `j = 2⌊h + ½⌋`, `h = |x|·2/π` (halving is exact),
