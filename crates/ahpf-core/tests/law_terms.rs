@@ -225,6 +225,27 @@ fn contact_integral_integrates_in_contact_and_is_capped_outside() {
     assert_eq!(v, Vector3::new(20.0, 0.001, -20.0));
 }
 
+/// A NaN force error stays NaN in the integrals (so the torque is not finite and the step
+/// fails, committing nothing) instead of being clamped to `−max` as `max`/`min` did.
+#[test]
+fn force_integrals_keep_a_nan_instead_of_clamping_it_to_a_bound() {
+    let lim: Limits<f64> = *ConfigBuilder::<f64>::paper(Scheme::Ahpf)
+        .build()
+        .expect("config")
+        .limits();
+    let beta = 0.03;
+    assert!(contact_integral(1.0, f64::NAN, 0.001, true, beta, &lim).is_nan());
+    assert!(contact_integral(0.0, f64::NAN, 0.001, false, beta, &lim).is_nan());
+    let v = internal_integral(
+        &Vector3::new(0.5, 0.0, 0.0),
+        &Vector3::new(f64::NAN, 1.0, -1e9),
+        0.001,
+        20.0,
+    );
+    assert!(v.x.is_nan());
+    assert_eq!((v.y, v.z), (0.001, -20.0));
+}
+
 #[test]
 fn gated_detection_needs_penetration_and_force_to_enter_and_either_to_leave() {
     let h = ContactHysteresis::<f64>::standard();
