@@ -196,12 +196,17 @@ fn tangent_projector_removes_the_normal_and_keeps_the_rest() {
     assert!((xd_tr - t * 2e-3).norm() < 1e-15);
 }
 
-#[test]
-fn contact_integral_integrates_in_contact_and_is_capped_outside() {
-    let lim: Limits<f64> = *ConfigBuilder::<f64>::paper(Scheme::Ahpf)
+/// The paper preset's limits.
+fn paper_limits() -> Limits<f64> {
+    *ConfigBuilder::<f64>::paper(Scheme::Ahpf)
         .build()
         .expect("config")
-        .limits();
+        .limits()
+}
+
+#[test]
+fn contact_integral_integrates_in_contact_and_is_capped_outside() {
+    let lim = paper_limits();
     let beta = 0.03;
     // In contact: Euler, bounded by ±max.
     assert_eq!(contact_integral(1.0, 2.0, 0.001, true, beta, &lim), 1.002);
@@ -229,10 +234,7 @@ fn contact_integral_integrates_in_contact_and_is_capped_outside() {
 /// fails, committing nothing) instead of being clamped to `−max` as `max`/`min` did.
 #[test]
 fn force_integrals_keep_a_nan_instead_of_clamping_it_to_a_bound() {
-    let lim: Limits<f64> = *ConfigBuilder::<f64>::paper(Scheme::Ahpf)
-        .build()
-        .expect("config")
-        .limits();
+    let lim = paper_limits();
     let beta = 0.03;
     assert!(contact_integral(1.0, f64::NAN, 0.001, true, beta, &lim).is_nan());
     assert!(contact_integral(0.0, f64::NAN, 0.001, false, beta, &lim).is_nan());
