@@ -146,7 +146,8 @@ pub fn damped_pinv3<T: RealField + Copy>(
 
 /// [`damped_pinv3`] with Newton warm-started from `mu_hint`, a guess of `σ₃²` (typically the
 /// value this returned for the previous control step's Jacobian; `0`: no guess), and the
-/// `σ₃²` found (`0` where the SVD form ran).
+/// next step's hint: the `σ₃²` found, a lower bound of it where the inverse was taken
+/// without Newton (σ₃ clearly undamped), `0` where the SVD form ran.
 ///
 /// Any hint is safe: it is used only where it provably lies on the side of `μ₃` Newton
 /// converges from. On `[0, c₂/3]` the cubic `p` of step 1 is concave, and where also

@@ -53,20 +53,23 @@ impl<T: RealField + Copy> InternalBasis<T> {
     /// [`Self::new`] from the chord `p₁ − p₂` and its length, where [`Self::is_defined`]: by
     /// value (the control step moved the 0.4 KB `Option` payload out every cycle).
     pub(crate) fn from_chord(dv: &Vector2<T>, d: T, l_m: T) -> Self {
-        let u = dv / d;
-        let w = perp(&u);
+        let line = Line::new(dv, d, l_m);
+        let Line {
+            u,
+            w,
+            half_d,
+            shear_norm,
+            r2,
+        } = line;
         let z = T::zero();
-        let two = T::one() + T::one();
-        let r2 = crate::grasp::sqrt2::<T>();
-        let half_d = d / two;
-        let shear_norm = (two + half_d * half_d * two / (l_m * l_m)).sqrt();
-        let squeeze = Vector6::new(-u.x, -u.y, z, u.x, u.y, z) / r2;
+        let measure_cols = line.measure_columns(l_m);
+        let [squeeze, _, _] = measure_cols;
         let apply = SMatrix::<T, 6, 3>::from_columns(&[
             squeeze,
             Vector6::new(z, z, l_m, z, z, -l_m) / r2,
             Vector6::new(w.x, w.y, -half_d, -w.x, -w.y, -half_d) / shear_norm,
         ]);
-        let measure = SMatrix::<T, 6, 3>::from_columns(&measure_columns(&u, d, l_m));
+        let measure = SMatrix::<T, 6, 3>::from_columns(&measure_cols);
         // u̇ = ω w and ẇ = −ω u for a rigid grasp turning at ω.
         let apply_rate = SMatrix::<T, 6, 3>::from_columns(&[
             Vector6::new(-w.x, -w.y, z, w.x, w.y, z) / r2,
@@ -87,7 +90,7 @@ impl<T: RealField + Copy> InternalBasis<T> {
     }
 
     /// [`Self::components`] of the basis [`Self::from_chord`] would build, from its measuring
-    /// columns alone (the same numbers: the product's order, term by term).
+    /// columns alone (the same product, so the same numbers).
     #[inline]
     pub(crate) fn components_from_chord(
         dv: &Vector2<T>,
@@ -95,16 +98,8 @@ impl<T: RealField + Copy> InternalBasis<T> {
         l_m: T,
         f_e: &Vector6<T>,
     ) -> Vector3<T> {
-        let [c0, c1, c2] = measure_columns(&(dv / d), d, l_m);
-        // `Mᵀf` as nalgebra forms it: column j of `Mᵀ` (row j of `M`) times `f_j`, summed from
-        // `j = 0` in turn.
-        let dot = |c: &Vector6<T>| {
-            let ([cc], [ff]) = (&c.data.0, &f_e.data.0);
-            let mut terms = cc.iter().zip(ff).map(|(a, b)| *a * *b);
-            let first = terms.next().unwrap_or_else(T::zero);
-            terms.fold(first, |acc, t| acc + t)
-        };
-        Vector3::new(dot(&c0), dot(&c1), dot(&c2))
+        let measure = SMatrix::<T, 6, 3>::from_columns(&Line::new(dv, d, l_m).measure_columns(l_m));
+        measure.transpose() * f_e
     }
 
     /// `Ė_w` for an object turning at `omega` rad/s.
@@ -126,22 +121,50 @@ impl<T: RealField + Copy> InternalBasis<T> {
     }
 }
 
-/// The columns of `E_m` (squeeze, moment, shear) for the unit grasp line `u`, grasp distance `d`
-/// (m) and length scale `l_m` (m).
-#[inline]
-fn measure_columns<T: RealField + Copy>(u: &Vector2<T>, d: T, l_m: T) -> [Vector6<T>; 3] {
-    let w = perp(u);
-    let z = T::zero();
-    let two = T::one() + T::one();
-    let r2 = crate::grasp::sqrt2::<T>();
-    let half_d = d / two;
-    let shear_norm = (two + half_d * half_d * two / (l_m * l_m)).sqrt();
-    let l2 = l_m * l_m;
-    [
-        Vector6::new(-u.x, -u.y, z, u.x, u.y, z) / r2,
-        Vector6::new(z, z, T::one() / l_m, z, z, -T::one() / l_m) / r2,
-        Vector6::new(w.x, w.y, -half_d / l2, -w.x, -w.y, -half_d / l2) / shear_norm,
-    ]
+/// The grasp line's quantities both bases are built from: the unit line `u = (p₁ − p₂)/d`,
+/// its normal `w = S u`, `d/2` (m), the shear column's norm in the metric of length `l_m`, `√2`.
+#[derive(Clone, Copy)]
+struct Line<T> {
+    u: Vector2<T>,
+    w: Vector2<T>,
+    half_d: T,
+    shear_norm: T,
+    r2: T,
+}
+
+impl<T: RealField + Copy> Line<T> {
+    #[inline]
+    fn new(dv: &Vector2<T>, d: T, l_m: T) -> Self {
+        let u = dv / d;
+        let two = T::one() + T::one();
+        let half_d = d / two;
+        Self {
+            u,
+            w: perp(&u),
+            half_d,
+            shear_norm: (two + half_d * half_d * two / (l_m * l_m)).sqrt(),
+            r2: crate::grasp::sqrt2::<T>(),
+        }
+    }
+
+    /// The columns of `E_m` (squeeze, moment, shear) for the length scale `l_m` (m).
+    #[inline]
+    fn measure_columns(&self, l_m: T) -> [Vector6<T>; 3] {
+        let Self {
+            u,
+            w,
+            half_d,
+            shear_norm,
+            r2,
+        } = *self;
+        let z = T::zero();
+        let l2 = l_m * l_m;
+        [
+            Vector6::new(-u.x, -u.y, z, u.x, u.y, z) / r2,
+            Vector6::new(z, z, T::one() / l_m, z, z, -T::one() / l_m) / r2,
+            Vector6::new(w.x, w.y, -half_d / l2, -w.x, -w.y, -half_d / l2) / shear_norm,
+        ]
+    }
 }
 
 #[cfg(test)]

@@ -138,11 +138,9 @@ impl<T: RealField + Copy> BoundTimes<T> {
     /// and a branch per estimate, usually not taken (the returned copy of selects it replaced
     /// cost 80 instructions per f64 cycle; callgrind, paper preset).
     pub(crate) fn add(&mut self, at: &AtBound, dt: T) {
-        let mut any = false;
-        let mut add = |t: &mut T, b: bool| {
+        let add = |t: &mut T, b: bool| {
             if b {
                 *t += dt;
-                any = true;
             }
         };
         add(&mut self.theta_k, at.theta_k);
@@ -154,10 +152,7 @@ impl<T: RealField + Copy> BoundTimes<T> {
         add(&mut self.theta_fi, at.theta_fi);
         add(&mut self.mass, at.mass);
         add(&mut self.com, at.com);
-        // `at.any()`, from the tests above.
-        if any {
-            self.any += dt;
-        }
+        add(&mut self.any, at.any());
     }
 }
 

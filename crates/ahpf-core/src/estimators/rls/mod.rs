@@ -416,9 +416,9 @@ impl<T: RealField + Copy> RlsEstimator<T> {
         // the finiteness test costs one vector addition per pair instead of a second pass:
         // a finite sum proves every entry finite, and only a non-finite one (also a finite
         // overflow) is decided entry by entry (`crate::parts_finite`'s rule).
-        // (3 × 10 entries: whole pairs.)
-        let mut lanes = [T::zero(); 2];
-        if filter_mode == Some(contact) {
+        // (3 × 10 entries: whole pairs.) A restart (rare) tests entry by entry.
+        let filt_sum = if filter_mode == Some(contact) {
+            let mut lanes = [T::zero(); 2];
             let k = dt / (cfg.filter_tau_s + dt);
             let pairs = next
                 .h_filt
@@ -434,15 +434,15 @@ impl<T: RealField + Copy> RlsEstimator<T> {
             }
             next.y_filt += (ys - next.y_filt) * k;
             next.since_restart_s += dt;
+            Some(lanes[0] + lanes[1] + next.y_filt.sum())
         } else {
             next.h_filt = rows;
             next.y_filt = ys;
             next.filter_mode = Some(contact);
             next.since_restart_s = T::zero();
-            // A restart (rare) tests entry by entry.
-            lanes = [T::zero() / T::zero(); 2];
-        }
-        let filt_finite = (lanes[0] + lanes[1] + next.y_filt.sum()).is_finite()
+            None
+        };
+        let filt_finite = filt_sum.is_some_and(|v| v.is_finite())
             || (all_finite(next.h_filt.as_slice()) && all_finite(next.y_filt.as_slice()));
         if !filt_finite {
             next.restart_filters();
