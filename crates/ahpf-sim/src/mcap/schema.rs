@@ -84,6 +84,13 @@ macro_rules! sample_schema {
                 $( $( self.$field.push(s.$field); )* )*
             }
 
+            /// Reserves room for `additional` more samples in every column, so that a run of
+            /// known length appends without reallocating (and copying) its columns.
+            pub fn reserve(&mut self, additional: usize) {
+                self.t_s.reserve(additional);
+                $( $( self.$field.reserve(additional); )* )*
+            }
+
             /// Sample `k`, if present.
             pub fn sample(&self, k: usize) -> Option<Sample> {
                 Some(Sample {

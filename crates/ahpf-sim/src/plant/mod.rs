@@ -100,6 +100,9 @@ pub struct Plant {
     steps: u64,
     f_e: [[f64; 3]; 2],
     contact_force: [f64; 2],
+    /// [`Self::state`]: measured once per change of the world or the environment, not at
+    /// every read (the runner reads it after the step's own divergence check).
+    state: PlantState,
 }
 
 fn v2(a: [f64; 2]) -> Vector {
@@ -261,7 +264,7 @@ impl Plant {
             )),
             _ => return Err(SimError::Internal("mixed joint layouts".into())),
         };
-        Ok(Plant {
+        let mut plant = Plant {
             grasp_local,
             cfg,
             world,
@@ -271,7 +274,10 @@ impl Plant {
             steps: 0,
             f_e: [[0.0; 3]; 2],
             contact_force: [0.0; 2],
-        })
+            state: PlantState::UNMEASURED,
+        };
+        plant.state = plant.measure();
+        Ok(plant)
     }
 
     /// The configuration the plant was built with.
@@ -293,6 +299,8 @@ impl Plant {
     pub fn set_environment(&mut self, env: Surface<f64>) -> Result<(), SimError> {
         environment::validate(&env)?;
         self.cfg.environment = env;
+        // The penetration depends on the surface.
+        self.state = self.measure();
         Ok(())
     }
 
@@ -306,6 +314,18 @@ impl Plant {
         if let Some(i) = tau.iter().position(|t| !t.is_finite()) {
             return Err(SimError::NonFiniteInput(format!("tau[{i}] = {}", tau[i])));
         }
+        let advanced = self.substeps(tau);
+        if advanced.is_ok() {
+            self.steps += 1;
+        }
+        // Whatever happened to the world, the state reads it as it is now.
+        self.state = self.measure();
+        advanced?;
+        Self::check(&self.state)
+    }
+
+    /// The period's `substeps` pipeline steps with `tau` held constant.
+    fn substeps(&mut self, tau: &[f64; 6]) -> Result<(), SimError> {
         for _ in 0..self.cfg.substeps {
             self.apply_joint_torques(tau);
             let loads = self.apply_contact_force();
@@ -327,8 +347,11 @@ impl Plant {
             };
             self.contact_force = [loads.f_t.x, loads.f_t.y];
         }
-        self.steps += 1;
-        let s = self.state();
+        Ok(())
+    }
+
+    /// The divergence checks of [`Self::step`] on the state it measured.
+    fn check(s: &PlantState) -> Result<(), SimError> {
         let finite =
             s.q.iter()
                 .chain(&s.qd)
@@ -393,8 +416,13 @@ impl Plant {
         }
     }
 
-    /// Exact (noise-free) state after the last step.
+    /// Exact (noise-free) state after the last step (or at the start, before any).
     pub fn state(&self) -> PlantState {
+        self.state
+    }
+
+    /// Measures [`Self::state`] from the world.
+    fn measure(&self) -> PlantState {
         let p = &self.cfg.params;
         let b = &self.world.bodies;
         let (q, qd) = match &self.joints {
@@ -436,6 +464,42 @@ impl Plant {
             penetration_m: d,
             chain_violation_m: viol_m,
             chain_violation_rad: viol_rad,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `state()` returns the state measured when the world or the environment last changed;
+    /// it must equal a fresh measurement at every read, in both layouts.
+    #[test]
+    fn the_kept_state_is_a_fresh_measurement_after_steps_and_surface_changes() {
+        for layout in [PlantLayout::ImpulseJoints, PlantLayout::MultibodyLoop] {
+            let s2 = environment::s2_flat();
+            let mut plant = Plant::new(PlantConfig {
+                environment: s2,
+                ..PlantConfig::for_layout(layout)
+            })
+            .expect("plant");
+            assert_eq!(plant.state(), plant.measure(), "{layout:?} at t = 0");
+            let tau = [1.0, -0.5, 0.2, -1.0, 0.5, -0.2];
+            for k in 0..20 {
+                plant.step(&tau).expect("step");
+                assert_eq!(plant.state(), plant.measure(), "{layout:?} step {k}");
+            }
+            // The penetration follows the surface without a step in between.
+            let before = plant.state().penetration_m;
+            plant
+                .set_environment(environment::shifted(&s2, 0.01))
+                .expect("shifted surface");
+            assert_eq!(plant.state(), plant.measure(), "{layout:?} after the shift");
+            assert!((before - plant.state().penetration_m - 0.01).abs() < 1e-12);
+            // A rejected torque leaves the plant, and so its state, untouched.
+            let kept = plant.state();
+            assert!(plant.step(&[f64::NAN; 6]).is_err());
+            assert_eq!(plant.state(), kept);
         }
     }
 }

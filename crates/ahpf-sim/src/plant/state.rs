@@ -68,6 +68,25 @@ pub struct PlantState {
 }
 
 impl PlantState {
+    /// All zeros: the placeholder a plant holds for the moment between building its world and
+    /// measuring it.
+    pub(crate) const UNMEASURED: PlantState = PlantState {
+        t_s: 0.0,
+        q: [0.0; 6],
+        qd: [0.0; 6],
+        x_e: [[0.0; 3]; 2],
+        xd_e: [[0.0; 3]; 2],
+        x_t: [0.0; 3],
+        xd_t: [0.0; 3],
+        f_e: [[0.0; 3]; 2],
+        com: [0.0; 2],
+        object_angle: 0.0,
+        contact_force: [0.0; 2],
+        penetration_m: 0.0,
+        chain_violation_m: 0.0,
+        chain_violation_rad: 0.0,
+    };
+
     /// What exact sensors would read of this state: the controller's [`Measurement`] with no
     /// noise, bias or latency and a fresh vision frame ([`crate::sensors::Sensors::read`] with
     /// the default configuration returns exactly this).

@@ -279,6 +279,7 @@ impl Simulation {
             }
         }
         let n = self.total_steps();
+        self.trace.reserve(n.saturating_sub(self.steps));
         let mut fault = None;
         while self.steps < n {
             match self.step()? {

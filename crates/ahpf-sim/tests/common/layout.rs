@@ -6,8 +6,9 @@ use ahpf_sim::plant::{PlantConfig, PlantLayout};
 /// The default plant configuration, overridden by environment variables so that the same
 /// tests check any layout and solver setting:
 /// `AHPF_PLANT_LAYOUT` (`multibody` or `impulse`: that layout at its own default resolution,
-/// [`PlantConfig::for_layout`]), `AHPF_PLANT_SUBSTEPS`, `AHPF_PLANT_ITERATIONS` and
-/// `AHPF_PLANT_WARMSTART` (`0` or `1`), e.g.
+/// [`PlantConfig::for_layout`]), `AHPF_PLANT_SUBSTEPS`, `AHPF_PLANT_ITERATIONS`,
+/// `AHPF_PLANT_STABILIZATION` (rapier's stabilization iterations) and `AHPF_PLANT_WARMSTART`
+/// (`0` or `1`), e.g.
 /// `AHPF_PLANT_LAYOUT=multibody cargo test -p ahpf-sim --test plant_static`.
 #[allow(dead_code)] // not every test crate that includes `common` uses it
 pub fn base_config() -> PlantConfig {
@@ -28,6 +29,9 @@ pub fn base_config() -> PlantConfig {
     }
     if let Some(n) = number("AHPF_PLANT_ITERATIONS") {
         cfg.solver_iterations = n;
+    }
+    if let Some(n) = number("AHPF_PLANT_STABILIZATION") {
+        cfg.stabilization_iterations = n;
     }
     if let Some(n) = number("AHPF_PLANT_WARMSTART") {
         cfg.warmstart_joints = n != 0;
