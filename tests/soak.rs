@@ -153,28 +153,57 @@ fn soak_600_s_of_noisy_s1_keeps_estimates_bounded_and_tracking_within_2x_the_fir
 /// 0.08–0.4 of its first (convergence, then rest).
 #[test]
 fn soak_600_s_full_wrench_drift_does_not_grow() {
-    let r = soak(Preset::FullWrench);
+    full_wrench_soak_checks(soak(Preset::FullWrench), "with the README's noise", true);
+}
+
+/// The same law with every sensor exact: no fault, torques and estimates inside their limits
+/// at every period, tracking and squeeze flat. It shows that the projection-bound time is not
+/// made by the sensor noise: 244 s at a bound after 1 s (arm 2's `l₂X₃` 228 s, the estimate
+/// that the noisy soak holds there for 184 s), against 192 s with the noise (README,
+/// "Reliability"). Its drift is not checked, because it is known to fail: without noise
+/// `θ̂_fi` changes 0.068 over [300, 600] s against 0.046 over [0, 300] s (still short, law
+/// work).
+#[test]
+fn soak_600_s_full_wrench_without_noise_keeps_tracking() {
+    full_wrench_soak_checks(
+        soak_with(Preset::FullWrench, SensorConfig::default()),
+        "noise-free",
+        false,
+    );
+}
+
+fn full_wrench_soak_checks(r: Soak, what: &str, check_drift: bool) {
     for ((name, a), (_, b)) in r.drift_first_half.iter().zip(&r.drift_second_half) {
+        println!(
+            "full-wrench soak, {what}: {name} changed {a} over [0, 300] s, {b} over [300, 600] s"
+        );
         assert!(
-            *b <= 1.25 * a,
+            !check_drift || *b <= 1.25 * a,
             "{name}: changed {b} over [300, 600] s vs {a} over [0, 300] s"
         );
     }
-    // Not asserted yet (still short, reported): with the README's noise some estimate sits at
-    // a projection bound for part of the 600 s (printed above as `at_bound_after_1s_s`).
-    println!("full-wrench soak: {} s at a bound after 1 s", r.at_bound_s);
+    // Not asserted yet (still short, reported): with or without the noise some estimate sits
+    // at a projection bound for part of the 600 s (printed above as `at_bound_after_1s_s`).
+    println!(
+        "full-wrench soak, {what}: {} s at a bound after 1 s",
+        r.at_bound_s
+    );
     let ((tip0, int0, _), (tip1, int1, _)) = (r.first, r.last);
     assert!(tip1 <= (1.5 * tip0).max(0.01), "tip {tip1} vs {tip0} mm");
     assert!(int1 <= (1.5 * int0).max(0.02), "squeeze {int1} vs {int0} N");
 }
 
 fn soak(gains: Preset) -> Soak {
+    soak_with(gains, SensorConfig::readme_noise(1))
+}
+
+fn soak_with(gains: Preset, sensors: SensorConfig) -> Soak {
     let mut o = RunOptions::new(ScenarioId::S1, Scheme::Ahpf)
         .and_then(|o| o.with_gains(gains))
         .expect("options");
     o.scenario.duration_s = DURATION_S;
     o.scenario.hold_heading_after_s = Some(HOLD_S);
-    o.sensors = SensorConfig::readme_noise(1);
+    o.sensors = sensors;
     let bounds = *o.config.bounds();
     let tau_max = o.config.limits().tau_max;
     let mut sim = Simulation::new(o).expect("simulation");
