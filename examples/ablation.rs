@@ -61,6 +61,14 @@ fn variants() -> Vec<Variant> {
         v("full-wrench (all)", Ahpf, |s| {
             ConfigBuilder::preset(Preset::FullWrench, s)
         }),
+        v("full-wrench without σ_d", Ahpf, |s| {
+            let b = ConfigBuilder::preset(Preset::FullWrench, s);
+            let g = Gains {
+                sigma_d: 0.0,
+                ..*b.config.gains()
+            };
+            b.gains(g)
+        }),
         v("full-wrench, paper gains", Ahpf, |s| {
             ConfigBuilder::preset(Preset::FullWrench, s).gains(Gains::paper())
         }),

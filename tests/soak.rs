@@ -141,52 +141,50 @@ fn soak_600_s_of_noisy_s1_keeps_estimates_bounded_and_tracking_within_2x_the_fir
     );
 }
 
-/// The `full-wrench` law's drift does not grow: no estimate changes more than 1.25× as much
-/// over the last 300 s as over the first 300 s, and the tracking and squeeze figures stay flat
-/// (within 1.5× of the first window, or below 0.01 mm / 0.02 N of noise floor).
+/// The `full-wrench` law converges and then rests: every estimate group changes at most half as
+/// much over the last 300 s as over the first 300 s, no estimate touches a projection bound
+/// after 1 s, and the tracking and squeeze figures stay flat (within 1.5× of the first window,
+/// or below 0.01 mm / 0.02 N of noise floor).
 ///
-/// Not "no drift": `θ̂_fi` creeps at an almost constant rate under the README's noise (its
-/// components 2 and 5 move by 0.01–0.02 per 300 s, monotonically, in both plant layouts), so
-/// its two halves' changes are nearly equal: 0.0576 then 0.0621 in layout A (the default),
-/// 0.0617 then 0.0574 in layout C at 2 substeps. A bar of `b ≤ a` is a coin toss on that;
-/// 1.25× still fails an estimate whose drift speeds up. Every other group's second half is
-/// 0.08–0.4 of its first (convergence, then rest).
+/// Measured with `σ_d` (2026-12-24): the second halves are 0.04–0.09 of the first (`θ̂_k`
+/// 0.0038 after 0.042, `θ̂_d` 0.0059 after 0.149, `θ̂_fi` 0.0014 after 0.038). Before it,
+/// `θ̂_fi` crept at an almost constant rate (0.0576 then 0.0621) and the bar had to be 1.25×.
 #[test]
 fn soak_600_s_full_wrench_drift_does_not_grow() {
-    full_wrench_soak_checks(soak(Preset::FullWrench), "with the README's noise", true);
+    full_wrench_soak_checks(soak(Preset::FullWrench), "with the README's noise");
 }
 
-/// The same law with every sensor exact: no fault, torques and estimates inside their limits
-/// at every period, tracking and squeeze flat. It shows that the projection-bound time is not
-/// made by the sensor noise: 244 s at a bound after 1 s (arm 2's `l₂X₃` 228 s, the estimate
-/// that the noisy soak holds there for 184 s), against 192 s with the noise (README,
-/// "Reliability"). Its drift is not checked, because it is known to fail: without noise
-/// `θ̂_fi` changes 0.068 over [300, 600] s against 0.046 over [0, 300] s (still short, law
-/// work).
+/// The same law and checks with every sensor exact. It pins the regression that `σ_d`
+/// ([`Gains::sigma_d`](ahpf::core::Gains)) fixed: noise-free, without it, the coupling
+/// estimates of `θ̂_d` wandered where the projected `s` does not restore them (from the true
+/// values too), arm 2's `l₂X₃` sat at its lower bound for 228 s (244 s for any estimate) and
+/// `θ̂_fi`'s drift grew (0.046 over [0, 300] s, 0.068 over [300, 600] s); with the noise it
+/// was 192 s (README, "Reliability").
 #[test]
-fn soak_600_s_full_wrench_without_noise_keeps_tracking() {
+fn soak_600_s_full_wrench_without_noise_drift_does_not_grow() {
     full_wrench_soak_checks(
         soak_with(Preset::FullWrench, SensorConfig::default()),
         "noise-free",
-        false,
     );
 }
 
-fn full_wrench_soak_checks(r: Soak, what: &str, check_drift: bool) {
+fn full_wrench_soak_checks(r: Soak, what: &str) {
     for ((name, a), (_, b)) in r.drift_first_half.iter().zip(&r.drift_second_half) {
         println!(
             "full-wrench soak, {what}: {name} changed {a} over [0, 300] s, {b} over [300, 600] s"
         );
         assert!(
-            !check_drift || *b <= 1.25 * a,
+            *b <= 0.5 * a,
             "{name}: changed {b} over [300, 600] s vs {a} over [0, 300] s"
         );
     }
-    // Not asserted yet (still short, reported): with or without the noise some estimate sits
-    // at a projection bound for part of the 600 s (printed above as `at_bound_after_1s_s`).
     println!(
         "full-wrench soak, {what}: {} s at a bound after 1 s",
         r.at_bound_s
+    );
+    assert_eq!(
+        r.at_bound_s, 0.0,
+        "{what}: an estimate sat at a projection bound"
     );
     let ((tip0, int0, _), (tip1, int1, _)) = (r.first, r.last);
     assert!(tip1 <= (1.5 * tip0).max(0.01), "tip {tip1} vs {tip0} mm");

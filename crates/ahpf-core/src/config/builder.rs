@@ -197,7 +197,7 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
             ("limits.dt_max_s", cfg.limits.dt_max_s),
             ("rls.filter_tau_s", cfg.rls.filter_tau_s),
         ];
-        let non_negative: [(&'static str, T); 13] = [
+        let non_negative: [(&'static str, T); 14] = [
             ("gamma", g.gamma),
             ("gamma_t", g.gamma_t),
             ("beta", g.beta),
@@ -211,6 +211,7 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
             ("com.nu", g.com.nu),
             ("sigma", g.sigma),
             ("sigma_jod", g.sigma_jod),
+            ("sigma_d", g.sigma_d),
         ];
         for (name, v) in positive.iter().chain(non_negative.iter()) {
             if !v.is_finite() {

@@ -46,6 +46,16 @@ pub struct Gains<T> {
     /// (σ-modification with a prior centre, Ioannou & Kokotović 1983). Used only when the RLS
     /// runs.
     pub sigma_jod: T,
+    /// Leakage of `θ̂_d` towards the joint-torque fit's identified arm parameters, 1/s (paper:
+    /// 0, none; typical 1). The centre is each arm's `θ_d` from
+    /// [`GraspBiasEstimator::theta_d`](crate::estimators::GraspBiasEstimator::theta_d), a
+    /// Bayesian least squares on each arm's own torque rows with the prior `θ̂_d(0)` (so the
+    /// centre is `θ̂_d(0)` until its data arrive). Where the projected `s` does not restore
+    /// `θ̂_d` (its coupling directions on a 600 s S1 soak: arm 2's `l₂X₃` reached its bound from
+    /// the true values too, noise-free) it rests at that identification instead, as `θ̂_Jod` at
+    /// the identified payload (σ-modification with a prior centre, Ioannou & Kokotović 1983).
+    /// Used only when [`ConfigBuilder::grasp_bias`](super::ConfigBuilder::grasp_bias) runs.
+    pub sigma_d: T,
     /// Damped pseudoinverse, eq. 27 (paper: λ_max = 0.1, ε = 0.05).
     pub damping: Damping<T>,
     /// COM estimator, eq. 19 (paper: φ = 1000, ν = 5).
@@ -71,6 +81,7 @@ impl<T: RealField + Copy> Gains<T> {
             l_jod: c(10.0),
             sigma: c(0.0),
             sigma_jod: c(0.0),
+            sigma_d: c(0.0),
             damping: Damping {
                 lambda_max: c(0.1),
                 epsilon: c(0.05),
@@ -132,7 +143,12 @@ impl<T: RealField + Copy> Gains<T> {
     ///   (17 at 10 kN/m, 55 at 100 kN/m), fast enough to follow S3's turning normal;
     /// - `L_k` ×25 (5): the paper's 0.2 leaves the link lengths unconverged on S2/S3's slow
     ///   (0.1 Hz) paths, and the wrong `Ĵ_D` shows as 0.25 mm of tangential error;
-    /// - `σ_Jod` = 1/s: `θ̂_Jod` rests at the identified payload where `s` does not excite it.
+    /// - `σ_Jod` = 1/s: `θ̂_Jod` rests at the identified payload where `s` does not excite it;
+    /// - `σ_d` = 1/s: `θ̂_d` rests at the joint-torque fit's identified arm parameters where
+    ///   the projected `s` does not restore it (the same rate and reason as `σ_Jod`). On a
+    ///   600 s S1 soak it takes the time at a bound from 192 s (244 s noise-free) to 0, and
+    ///   the 10 s scenarios' squeeze error from 0.0125 / 0.0036 / 0.0039 N to 0.0014 / 0.0004 /
+    ///   0.0014 N on exact sensors, tip and contact figures unchanged (README, "Reliability").
     ///
     /// `γ_t` stays at the paper's 15 (50 already rings at the contact mode, 150 diverges).
     pub fn full_wrench() -> Self {
@@ -141,6 +157,7 @@ impl<T: RealField + Copy> Gains<T> {
             beta: c(0.03),
             l_k: c(5.0),
             sigma_jod: c(1.0),
+            sigma_d: c(1.0),
             ..Self::tuned()
         }
     }

@@ -127,6 +127,8 @@ pub struct AdaptationInput<'a, T: RealField + Copy> {
     pub kin_error: &'a [Vector3<T>; 2],
     /// Centre of the `θ̂_Jod` leakage (the identified payload), if any.
     pub jod_centre: Option<SVector<T, 14>>,
+    /// Centre of each arm's `θ̂_d` leakage (the joint-torque fit's identified `θ_d`), if any.
+    pub d_centre: Option<[SVector<T, 9>; 2]>,
 }
 
 /// Adaptation gains and the step.
@@ -138,6 +140,8 @@ pub struct AdaptationGains<T> {
     pub sigma: T,
     /// Leakage of `θ̂_Jod` towards `jod_centre`, 1/s.
     pub sigma_jod: T,
+    /// Leakage of `θ̂_d` towards `d_centre`, 1/s.
+    pub sigma_d: T,
     /// Step, s.
     pub dt_s: T,
 }
@@ -186,7 +190,12 @@ pub fn adapt_into<T: RealField + Copy>(
             i0.theta_d.get(a),
             at.theta_d.get_mut(a),
         ) {
-            (*out, *flag) = euler_projected(bd, th, &y.tr_mul(sa), l_d * dt, th0, leak, None);
+            let centre = inp
+                .d_centre
+                .as_ref()
+                .and_then(|c| c.get(a))
+                .map(|c| (c, g.sigma_d * dt));
+            (*out, *flag) = euler_projected(bd, th, &y.tr_mul(sa), l_d * dt, th0, leak, centre);
         }
     }
     let s = inp.s;
@@ -267,6 +276,72 @@ mod tests {
             .zip(b.lo.iter().zip(b.hi.iter()))
             .any(|(x, (lo, hi))| lo < hi && (x <= lo || x >= hi));
         (p, at)
+    }
+
+    /// `σ_d` leaks each arm's `θ̂_d` towards its own `d_centre` by `σ_d·dt·(c − θ̂_d)` in one
+    /// step (with `s = 0` no gradient acts, the box is far), and without a centre `θ̂_d` stays.
+    #[test]
+    #[allow(
+        clippy::indexing_slicing,
+        clippy::expect_used,
+        clippy::needless_range_loop
+    )]
+    fn theta_d_leaks_towards_its_centre_per_arm() {
+        use crate::config::{ConfigBuilder, Preset, Scheme};
+        use crate::regressors::{
+            arm_dynamics_regressors, internal_regressor_with, object_regressor_with,
+        };
+        let cfg = ConfigBuilder::<f64>::preset(Preset::FullWrench, Scheme::Ahpf)
+            .build()
+            .expect("config");
+        let i0 = *cfg.initial();
+        let est = Estimates {
+            theta_k: i0.theta_k,
+            theta_d: i0.theta_d,
+            theta_jod: i0.theta_jod,
+            theta_ft: i0.theta_ft,
+            theta_fi: i0.theta_fi,
+        };
+        let q = Vector6::new(1.0, 1.6, -0.3, -1.0, -1.5, 0.2);
+        let trig = cfg.arm().trig(&q);
+        let z6 = Vector6::zeros();
+        let y_d = arm_dynamics_regressors(&trig, &z6, &z6, &z6, 9.81);
+        let y_jod =
+            object_regressor_with(&trig, &nalgebra::SMatrix::zeros(), &Vector3::zeros(), 9.81);
+        let y_fi = internal_regressor_with(&trig, &z6);
+        let y_k = [Matrix3::zeros(); 2];
+        let kin = [Vector3::zeros(); 2];
+        let centre = [i0.theta_d[0] * 1.5, i0.theta_d[1] * 0.5];
+        let inp = |d_centre| AdaptationInput {
+            s: &z6,
+            y_d: &y_d,
+            y_jod: &y_jod,
+            y_ft: None,
+            y_fi: (&y_fi, 0.0),
+            y_k: &y_k,
+            kin_error: &kin,
+            jod_centre: None,
+            d_centre,
+        };
+        let g = AdaptationGains {
+            l: [3.0, 10.0, 0.5, 1.2, 5.0],
+            sigma: 0.0,
+            sigma_jod: 0.0,
+            sigma_d: 1.0,
+            dt_s: 1e-3,
+        };
+        let (next, at) = adapt(&est, &inp(Some(centre)), &g, cfg.bounds(), &i0);
+        assert!(!at.any());
+        for a in 0..2 {
+            let want = est.theta_d[a] + (centre[a] - est.theta_d[a]) * 1e-3;
+            assert!((next.theta_d[a] - want).amax() < 1e-15, "arm {a}");
+            assert!(
+                (next.theta_d[a] - est.theta_d[a]).amax() > 1e-6,
+                "arm {a} moved"
+            );
+        }
+        let (still, _) = adapt(&est, &inp(None), &g, cfg.bounds(), &i0);
+        assert_eq!(still.theta_d, est.theta_d);
     }
 
     fn v7() -> impl Strategy<Value = SVector<f64, 7>> {

@@ -441,11 +441,14 @@ impl<T: RealField + Copy> Controller<T> {
                     };
                     object_parameters(&est.theta_k, m_c, i_c)
                 }),
+                d_centre: (cfg.grasp_bias.is_some() && g.sigma_d > zero)
+                    .then(|| state.grasp_bias.theta_d()),
             };
             let gains = adaptation::AdaptationGains {
                 l: [g.l_d, g.l_jod, g.l_ft, g.l_fi, g.l_k],
                 sigma: g.sigma,
                 sigma_jod: g.sigma_jod,
+                sigma_d: g.sigma_d,
                 dt_s: dt,
             };
             let (cur, next) = state.est.split();

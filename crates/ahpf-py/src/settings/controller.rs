@@ -104,6 +104,7 @@ gains_dict! {
     l_jod => l_jod: "`L_Jod`, object dynamics adaptation (paper: 10).",
     sigma => sigma: "Leakage of every adaptive estimate, 1/s (paper: 0).",
     sigma_jod => sigma_jod: "Leakage of `θ̂_Jod` towards the RLS-identified payload, 1/s (paper: 0).",
+    sigma_d => sigma_d: "Leakage of `θ̂_d` towards the joint-torque fit's arm parameters, 1/s (paper: 0).",
     damping_lambda_max => damping.lambda_max: "Damped pseudoinverse λ_max, eq. 27 (paper: 0.1).",
     damping_epsilon => damping.epsilon: "Damped pseudoinverse ε, eq. 27 (paper: 0.05).",
     com_phi => com.phi: "COM estimator φ, eq. 19 (paper: 1000).",
