@@ -150,8 +150,9 @@ pub struct AdaptationGains<T> {
 ///
 /// - (45) `θ̂̇_d = L_d Y_dᵀ s`, (46) `θ̂̇_Jod = L_Jod Y_Jodᵀ s`, (47) `θ̂̇_ft = −L_ft Y_ftᵀ s λ_t`,
 ///   (48) `θ̂̇_fI = L_fI Y_fIᵀ s λ_I`, (49) `θ̂̇_k = −2 L_k Y_kᵀ (𝓡⁻¹J_o†)ᵀ K(x̃̇_t + αx̃_t)`,
-/// - each minus `σ(θ̂ − θ̂(0))` when leakage is on, and `θ̂_Jod` minus `σ_Jod(θ̂_Jod − θ_c)`
-///   with `θ_c` the identified payload when given.
+/// - each minus `σ(θ̂ − θ̂(0))` when leakage is on, `θ̂_Jod` minus `σ_Jod(θ̂_Jod − θ_c)`
+///   with `θ_c` the identified payload when given, and each arm's `θ̂_d` minus
+///   `σ_d(θ̂_d − θ_d,fit)` with `θ_d,fit` the joint-torque fit's when given.
 pub fn adapt<T: RealField + Copy>(
     est: &Estimates<T>,
     inp: &AdaptationInput<'_, T>,
