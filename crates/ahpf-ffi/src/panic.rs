@@ -36,3 +36,11 @@ fn trap() -> ! {
         core::hint::spin_loop();
     }
 }
+
+/// The personality routine of unwinding, which the precompiled `core` of hosted targets
+/// (built with unwinding) refers to from its unwind tables even with `panic = "abort"`.
+/// Nothing calls it: this library never unwinds. (Bare-metal builds compile `core` with
+/// `panic = "abort"` and need none.)
+#[cfg(all(not(test), not(target_os = "none")))]
+#[unsafe(no_mangle)]
+pub extern "C" fn rust_eh_personality() {}
