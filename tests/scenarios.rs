@@ -1,4 +1,4 @@
-//! The paper's three scenarios closed-loop (issue 3's acceptance bars), against the
+//! The paper's three scenarios closed-loop (the baseline acceptance bars), against the
 //! simulator's ground truth. Each 10 s run takes well under a second in release.
 
 use std::collections::HashMap;
@@ -14,7 +14,7 @@ fn run(id: ScenarioId, c: Scheme, gains: Preset) -> RunResult {
         .expect("options");
     if gains == Preset::FullWrench {
         // The sound-law bars are judged against the accurate plant (2 substeps of layout A:
-        // joints within 2.7e-4 rad of the reference DAE, `crates/ahpf-sim/SPEED.md`; S1's tip
+        // joints within 2.7e-4 rad of the reference DAE, `docs/performance.md`; S1's tip
         // within 16 % of its converged reading). The default plant's S1 has its own test below.
         opts.plant.substeps = ACCURATE_SUBSTEPS;
     }
@@ -60,14 +60,14 @@ fn m(v: Option<f64>, what: &str) -> f64 {
 
 const GAINS: [Preset; 4] = Preset::ALL;
 /// Substeps of the accurate plant setting (layout A, the default's 24 iterations; cheaper than
-/// the landed 4 × 8 of layout C and closer to the converged closed-loop figures).
+/// layout C at 4 × 8 and closer to the converged closed-loop figures).
 const ACCURATE_SUBSTEPS: usize = 2;
 
-/// Issue 3's bars ([`Bars::issue3`], the one definition the Monte-Carlo sweep judges with
+/// The baseline bars ([`Bars::baseline`], the one definition the Monte-Carlo sweep judges with
 /// too): every preset's AHPF in every scenario.
 #[test]
 fn every_preset_meets_issue_3s_bars_in_every_scenario() {
-    let bars = Bars::issue3();
+    let bars = Bars::baseline();
     for g in GAINS {
         for id in ScenarioId::ALL {
             let r = get(id, Scheme::Ahpf, g);
@@ -107,7 +107,7 @@ fn chpf_is_at_least_3x_worse_in_contact_or_internal_force_in_contact_scenarios()
 #[test]
 fn s1_rls_finds_the_true_com_and_mass_and_eq19_sits_on_the_contact_centroid() {
     for g in GAINS {
-        // The RLS COM within 2 mm and mass within 2 % are issue 3's bars (judged above).
+        // The RLS COM within 2 mm and mass within 2 % are the baseline bars (judged above).
         let r = get(ScenarioId::S1, Scheme::Ahpf, g);
         assert!(r.extra.com_to_centroid_mm <= 1.0, "{g:?}: {:?}", r.extra);
         // eq. 19 cannot find the mass centre: it stays on the centroid, 35 mm from the COM.

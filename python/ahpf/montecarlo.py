@@ -1,4 +1,4 @@
-"""Monte-Carlo sweep (issue 12): plants and sensor conditions drawn from stated ranges, every
+"""Monte-Carlo sweep (docs/validation.md): plants and sensor conditions drawn from stated ranges, every
 scenario with AHPF and CHPF, judged against the bars and the simulator's ground truth.
 
 The draws, runs and judgement are Rust (``ahpf_sim::montecarlo``, ``ahpf_sim::bars``); this
@@ -29,7 +29,7 @@ import numpy as np
 
 from . import _ahpf
 
-#: The default ranges (issue 12), as the Rust side defines them.
+#: The default ranges, as the Rust side defines them.
 RANGES: Dict[str, Any] = _ahpf.MC_RANGES
 #: The bar sets the sweep knows.
 BAR_NAMES: Tuple[str, ...] = tuple(_ahpf.MC_BAR_NAMES)
@@ -133,7 +133,7 @@ def sweep(
     scenarios: Sequence[str] = ("S1", "S2", "S3"),
     duration_s: float = 10.0,
     substeps: Optional[int] = None,
-    bars: Any = "issue3",
+    bars: Any = "baseline",
     layout: Optional[str] = None,
     threads: Optional[int] = None,
     scheduler: Optional[str] = None,
@@ -153,7 +153,7 @@ def sweep(
         substeps: physics substeps per period (default the layout's: 1 in layout A, 2 in C).
         layout: the plant's joint layout, ``"impulse"`` (default, layout A: every joint an
             impulse joint) or ``"multibody"`` (layout C), at its own default resolution
-            (``crates/ahpf-sim/SPEED.md``).
+            (``docs/performance.md``).
         bars: a name of :data:`BAR_NAMES` or ``{"name": ..., "bars": [{"metric", "max",
             "applies": "all"|"free"|"contact"}]}``.
         threads: local Rust threads (default every core).
@@ -186,7 +186,7 @@ def replay(draw_seed: int, **kwargs: Any) -> "SweepResult":
     threads = kwargs.pop("threads", None)
     progress = kwargs.pop("progress", None)
     defaults = dict(ranges=None, gains="full-wrench", controllers=("ahpf", "chpf"),
-                    scenarios=("S1", "S2", "S3"), duration_s=10.0, substeps=None, bars="issue3",
+                    scenarios=("S1", "S2", "S3"), duration_s=10.0, substeps=None, bars="baseline",
                     layout=None)
     unknown = set(kwargs) - set(defaults)
     if unknown:
@@ -357,7 +357,7 @@ class SweepResult:
     def replay_command(self, draw_seed: int) -> str:
         o = self.options
         cmd = f"ahpf sweep --replay {draw_seed} --gains {o['gains']}"
-        if isinstance(o["bars"], str) and o["bars"] != "issue3":
+        if isinstance(o["bars"], str) and o["bars"] != "baseline":
             cmd += f" --bars {o['bars']}"
         if o["duration_s"] != 10.0:
             cmd += f" --duration {o['duration_s']:g}"

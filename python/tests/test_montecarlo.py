@@ -1,4 +1,4 @@
-"""The Monte-Carlo sweep (issue 12): the command writes its table, CSV and figure; every
+"""The Monte-Carlo sweep: the command writes its table, CSV and figure; every
 failing seed replays its metrics bit for bit; a Dask cluster gives the local results. Short
 runs (6 s: metric window [5, 6] s) keep these fast."""
 
@@ -31,7 +31,7 @@ def test_the_sweep_command_writes_the_table_the_runs_with_their_seeds_and_the_fi
     assert "## Success rate against the bars" in md
     assert "## Percentiles (50 / 90 / 99 / max) of each metric" in md
     assert "**S2 AHPF**" in md and "**S1 CHPF**" in md
-    assert "| tip RMS mm | 0.2000 |" in md  # issue 3's S1 bar beside the S1 percentiles
+    assert "| tip RMS mm | 0.2000 |" in md  # the baseline S1 bar beside the S1 percentiles
     with open(out / "runs.csv", newline="", encoding="utf-8") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 2 * 2 * 2

@@ -16,7 +16,7 @@ use crate::errors;
 use crate::progress;
 use crate::settings::{self, values::Count};
 
-/// A bar set by name (`issue3`, `full-wrench`, `robustness`) or given in full.
+/// A bar set by name (`baseline`, `full-wrench`, `robustness`) or given in full.
 #[derive(Deserialize)]
 #[serde(untagged)]
 enum BarsSpec {

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use ahpf_sim::mcap_trace::{McapOptions, McapSink, RunInfo};
+use ahpf_sim::mcap::{McapOptions, McapSink, RunInfo};
 use ahpf_sim::plant::SimError;
 use ahpf_sim::runner::{RunError, RunResult, SampleSink};
 use ahpf_sim::scenario::OffsetStart;

@@ -4,7 +4,7 @@
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
 
-use ahpf_sim::mcap_trace;
+use ahpf_sim::mcap;
 use ahpf_sim::metrics;
 use ahpf_sim::{Simulation as SimSimulation, Trace};
 use numpy::IntoPyArray;
@@ -388,7 +388,7 @@ fn sim_time(sim: Option<&SimSimulation>) -> f64 {
 pub fn read_mcap<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyAny>> {
     let p = path.clone();
     let file = py
-        .detach(move || catch_unwind(AssertUnwindSafe(|| mcap_trace::read_trace_file(&p))))
+        .detach(move || catch_unwind(AssertUnwindSafe(|| mcap::read_trace_file(&p))))
         .map_err(|pan| {
             errors::InternalError::new_err(format!(
                 "read_mcap: Rust panic: {}",
@@ -396,7 +396,7 @@ pub fn read_mcap<'py>(py: Python<'py>, path: PathBuf) -> PyResult<Bound<'py, PyA
             ))
         })?;
     let file = file.map_err(|e| match e {
-        mcap_trace::McapTraceError::Io(io) => {
+        mcap::McapTraceError::Io(io) => {
             pyo3::exceptions::PyOSError::new_err(format!("{}: {io}", path.display()))
         }
         other => PyValueError::new_err(format!("{}: {other}", path.display())),

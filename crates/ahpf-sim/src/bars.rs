@@ -1,4 +1,4 @@
-//! The acceptance bars of the issues as data, and the one judge that applies them, so the
+//! The acceptance bars as data, and the one judge that applies them, so the
 //! acceptance tests (`tests/scenarios.rs`, `tests/robustness.rs`) and the Monte-Carlo sweep
 //! ([`crate::montecarlo`]) cannot disagree on what "meets the bars" means.
 //!
@@ -51,7 +51,7 @@ pub struct Bar {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Bars {
-    /// `issue3`, `full-wrench`, `robustness`, or a caller's own.
+    /// `baseline`, `full-wrench`, `robustness`, or a caller's own.
     pub name: String,
     /// The bars.
     pub bars: Vec<Bar>,
@@ -117,16 +117,16 @@ fn bar(metric: &str, max: f64, applies: Applies) -> Bar {
 }
 
 /// The names [`Bars::named`] knows.
-pub const NAMES: [&str; 3] = ["issue3", "full-wrench", "robustness"];
+pub const NAMES: [&str; 3] = ["baseline", "full-wrench", "robustness"];
 
 impl Bars {
-    /// Issue 3's bars for AHPF (`tests/scenarios.rs`): S1 tip RMS ≤ 0.2 mm; S2/S3 tangential
-    /// tip RMS ≤ 0.5 mm, contact force RMS ≤ 0.5 N, no time out of contact; squeeze RMS ≤
-    /// 0.5 N everywhere; in S1 the RLS COM within 2 mm and mass within 2 %; the chain closed
-    /// within 0.1 mm.
-    pub fn issue3() -> Self {
+    /// The baseline bars every AHPF preset meets on exact sensors (`tests/scenarios.rs`; the
+    /// Monte-Carlo sweep's default): S1 tip RMS ≤ 0.2 mm; S2/S3 tangential tip RMS ≤ 0.5 mm,
+    /// contact force RMS ≤ 0.5 N, no time out of contact; squeeze RMS ≤ 0.5 N everywhere; in
+    /// S1 the RLS COM within 2 mm and mass within 2 %; the chain closed within 0.1 mm.
+    pub fn baseline() -> Self {
         Bars {
-            name: "issue3".into(),
+            name: "baseline".into(),
             bars: vec![
                 bar("tip_rms_mm", 0.2, Applies::Free),
                 bar("tip_tan_rms_mm", 0.5, Applies::Contact),
@@ -140,8 +140,8 @@ impl Bars {
         }
     }
 
-    /// The `full-wrench` law's bars (issue "The law, made sound", `tests/scenarios.rs`, on
-    /// the accurate 4-substep plant): issue 3's, tightened to every internal component within
+    /// The `full-wrench` law's bars (`tests/scenarios.rs`, on the accurate 2-substep plant):
+    /// the [baseline](Bars::baseline) ones, tightened to every internal component within
     /// 0.1 (squeeze N; the other two as `internal_other_rms`), S1 tip ≤ 0.05 mm, S2/S3
     /// tangential ≤ 0.2 mm and contact ≤ 0.1 N, and no estimate at a projection bound after
     /// 1 s.
@@ -180,7 +180,7 @@ impl Bars {
     /// The set called `name` (one of [`NAMES`]).
     pub fn named(name: &str) -> Option<Self> {
         match name {
-            "issue3" => Some(Self::issue3()),
+            "baseline" => Some(Self::baseline()),
             "full-wrench" => Some(Self::full_wrench()),
             "robustness" => Some(Self::robustness()),
             _ => None,
@@ -351,8 +351,8 @@ mod tests {
 
     #[test]
     fn a_contact_error_above_the_bar_fails_it_and_only_it() {
-        assert!(Bars::issue3().judge(&s2(0.3)).is_empty());
-        let f = Bars::issue3().judge(&s2(0.73));
+        assert!(Bars::baseline().judge(&s2(0.3)).is_empty());
+        let f = Bars::baseline().judge(&s2(0.73));
         assert_eq!(f.len(), 1, "{f:?}");
         assert_eq!(f[0].metric, "contact_force_rms_n");
         assert_eq!(f[0].value, Some(0.73));
@@ -365,14 +365,14 @@ mod tests {
         m.internal_force_rms_n = None;
         m.tip_tan_rms_mm = Some(f64::NAN);
         // The S1 tip bar (0.2 mm) does not apply: S2's 0.5 mm tip RMS is the penetration.
-        let f: Vec<String> = Bars::issue3()
+        let f: Vec<String> = Bars::baseline()
             .judge(&m)
             .into_iter()
             .map(|f| f.metric)
             .collect();
         assert_eq!(f, ["tip_tan_rms_mm", "internal_force_rms_n"]);
         m.scenario = "S9".into();
-        assert_eq!(Bars::issue3().judge(&m)[0].metric, "scenario");
+        assert_eq!(Bars::baseline().judge(&m)[0].metric, "scenario");
     }
 
     #[test]
@@ -382,10 +382,10 @@ mod tests {
             assert_eq!(b.name, n);
             b.validate().expect("valid");
         }
-        let mut b = Bars::issue3();
+        let mut b = Bars::baseline();
         b.bars[0].metric = "tip_rms".into();
         assert_eq!(b.validate(), Err(BarError::UnknownMetric("tip_rms".into())));
-        let mut b = Bars::issue3();
+        let mut b = Bars::baseline();
         b.bars[0].max = -1.0;
         assert!(matches!(b.validate(), Err(BarError::BadLimit { max, .. }) if max == -1.0));
     }

@@ -15,8 +15,6 @@ pub mod scenario;
 pub mod sensors;
 pub mod trace;
 
-/// The MCAP module under its former name.
-pub use self::mcap as mcap_trace;
 pub use metrics::Metrics;
 pub use runner::{Preset, RunOptions, RunResult, Scheme, Simulation, run_scenario};
 pub use scenario::{Scenario, ScenarioId};

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use ahpf_sim::mcap_trace::{
+use ahpf_sim::mcap::{
     CHANNELS, MESSAGES_PER_SAMPLE, McapOptions, McapSink, RunInfo, TOPIC_ENVIRONMENT, TOPIC_SCENE,
     TraceCompression, read_trace, read_trace_bytes, read_trace_file, time_ns,
 };

@@ -1,10 +1,10 @@
-//! Crash safety of the MCAP traces (issue 6): a process killed by SIGKILL while it writes
+//! Crash safety of the MCAP traces: a process killed by SIGKILL while it writes
 //! leaves a file from which every sample older than the flush interval is recovered.
 
 use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 
-use ahpf_sim::mcap_trace::{MESSAGES_PER_SAMPLE, McapOptions, read_trace_file};
+use ahpf_sim::mcap::{MESSAGES_PER_SAMPLE, McapOptions, read_trace_file};
 
 #[test]
 fn a_sigkilled_writer_loses_at_most_the_flush_interval() {

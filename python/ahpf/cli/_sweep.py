@@ -35,9 +35,9 @@ def _sweep_parser(sub: Any) -> None:
 
     w = sub.add_parser(
         "sweep", help="Monte-Carlo sweep: drawn plants and sensors, AHPF and CHPF, against the bars",
-        description="Draws N plants and sensor conditions from the ranges of issue 12 (object "
+        description="Draws N plants and sensor conditions from the default ranges (object "
                     "mass 0.5-3 kg, inertia x0.5-3, COM up to 40 mm off, link masses x0.6-1.5, "
-                    "K_t 10-100 kN/m, noise 0-2x the README's, F/T bias up to 2 N / 0.2 N m per "
+                    "K_t 10-100 kN/m, noise 0-2x the standard levels, F/T bias up to 2 N / 0.2 N m per "
                     "wrist, vision latency 0-3 periods), runs each in every scenario with AHPF "
                     "and CHPF, and writes sweep.md (success rates, percentiles, failing seeds), "
                     "runs.csv, draws.json, failures.txt and sweep.png into DIR.")
@@ -47,8 +47,8 @@ def _sweep_parser(sub: Any) -> None:
                    help="output directory (default ./out-sweep)")
     w.add_argument("--gains", choices=tuple(GAIN_PRESETS), default="full-wrench",
                    help="the law's preset (default: full-wrench, the default law)")
-    w.add_argument("--bars", choices=BAR_NAMES, default="issue3",
-                   help="bars each run is judged against (default: issue3)")
+    w.add_argument("--bars", choices=BAR_NAMES, default="baseline",
+                   help="bars each run is judged against (default: baseline)")
     w.add_argument("--scenarios", type=_names(SCENARIOS, str.upper), default=list(SCENARIOS),
                    metavar="S1,S2,S3", help="scenarios (default all three)")
     w.add_argument("--controllers", type=_names(CONTROLLERS, str.lower),

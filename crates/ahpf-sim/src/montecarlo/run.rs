@@ -35,7 +35,7 @@ pub struct SweepOptions {
     /// The plant's joint layout (default: the plant's, layout A), at its own default
     /// resolution.
     pub layout: PlantLayout,
-    /// The bars each run is judged against (default: issue 3's).
+    /// The bars each run is judged against (default: [`Bars::baseline`]).
     pub bars: Bars,
     /// Whether the controller is told the drawn vision latency
     /// ([`ahpf_core::ConfigBuilder::vision_latency`]; default `true`, as a deployed controller
@@ -52,7 +52,7 @@ impl Default for SweepOptions {
             duration_s: 10.0,
             substeps: None,
             layout: PlantConfig::default().layout,
-            bars: Bars::issue3(),
+            bars: Bars::baseline(),
             controller_knows_latency: true,
         }
     }
