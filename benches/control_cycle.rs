@@ -1,4 +1,4 @@
-//! Criterion benchmarks of one control cycle and of its pieces (issue 5).
+//! Criterion benchmarks of one control cycle and of its pieces.
 //!
 //! Inputs come from a recorded S2 window, in contact, every estimator running: the closed
 //! loop of the controller with the rigid-body plant of `crates/ahpf-testbed/src/plant.rs` (the same

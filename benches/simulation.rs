@@ -1,11 +1,10 @@
-//! Criterion benchmarks of the simulator (issue 5): `sim_step/S2`, one control period of the
+//! Criterion benchmarks of the simulator: `sim_step/S2`, one control period of the
 //! closed loop (sensors, AHPF step, rapier physics with its substeps), and `scenario/S2_ahpf`,
 //! a whole S2 run of the default law (its 10 s tare maneuver, then the 10 s task: 20 000
 //! periods, trace and metrics included), both at the plant's default (layout A, 1 substep × 24
 //! iterations); `scenario/S2_ahpf_paper`, the paper law without the default law's tare maneuver
-//! (10 s simulated, as issue 11's landed `scenario/S2_ahpf`). For the ratios in one run, the
-//! same on the other settings of `crates/ahpf-sim/SPEED.md`: `*_multibody_2x8` (layout C at its
-//! default), `sim_step/S2_multibody_4x8` (the default before issue 11) and `*_impulse_1x8`
+//! (10 s simulated). For comparison, the same on the other settings of `docs/performance.md`: `*_multibody_2x8` (layout C at its
+//! default), `sim_step/S2_multibody_4x8` (layout C at 4 substeps) and `*_impulse_1x8`
 //! (layout A at 8 iterations, which misses the static-hold bar).
 //!
 //! Full run (report these numbers, never assert them):
@@ -120,8 +119,7 @@ fn scenario(c: &mut Criterion) {
             r.metrics
         })
     });
-    // The paper law (no tare maneuver: 10 s simulated, as the landed code's `S2_ahpf` was) at
-    // the default solver setting, for a like-for-like ratio against issue 11's landed code.
+    // The paper law (no tare maneuver: 10 s simulated) at the default solver setting.
     g.bench_function("S2_ahpf_paper", |b| b.iter(|| s2_paper(None)));
     // The same on layout C at its default 2 × 8, and on layout A at 1 × 8.
     g.bench_function("S2_ahpf_paper_multibody_2x8", |b| {

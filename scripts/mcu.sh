@@ -10,8 +10,7 @@
 # rustc-web + cargo-web (rustc/cargo 1.96 with the ARM backend), rust-web-src (the library
 # source `-Z build-std` compiles `core` from), libstd-rust-web-dev, lld-22 (Debian's rust-lld
 # points at it), rust-web-llvm (rust-lld itself, in current rustc-web builds),
-# qemu-system-arm (MPS2 boards). See mcu/README.md and
-# /work/shared/design/mcu-notes.md.
+# qemu-system-arm (MPS2 boards). See docs/mcu.md.
 #
 # Environment: MCU_TARGET_BASE (default target/mcu): cargo target dirs are $MCU_TARGET_BASE-m4
 # and $MCU_TARGET_BASE-m7 (one per CPU: changing target-cpu rebuilds `core` and every

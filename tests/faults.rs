@@ -1,4 +1,4 @@
-//! Faults in closed loop (issue 6): sensor noise, a constant F/T bias, vision dropouts and
+//! Faults in closed loop: sensor noise, a constant F/T bias, vision dropouts and
 //! latency, contact loss and re-contact, and the raw-step start, each against the simulator's
 //! ground truth. Every run prints its metrics JSON line (`ahpf-sim --json`'s keys); see them
 //! with `cargo test --release --test faults -- --nocapture`.

@@ -1,4 +1,4 @@
-//! Soak (issue 6): 600 s of S1 with the desired heading held after 10 s and the sensor noise
+//! Soak: 600 s of S1 with the desired heading held after 10 s and the sensor noise
 //! of `tests/faults.rs` (vision 0.1 mm / 1 mrad, 0.5 mm/s on twists, wrist F/T 0.5 N /
 //! 0.05 N·m; seed 1). Checked at every one of the 6·10⁵ control periods: no fault, every
 //! torque finite and within its limit, every estimate inside its projection box and the
@@ -146,9 +146,9 @@ fn soak_600_s_of_noisy_s1_keeps_estimates_bounded_and_tracking_within_2x_the_fir
 /// after 1 s, and the tracking and squeeze figures stay flat (within 1.5× of the first window,
 /// or below 0.01 mm / 0.02 N of noise floor).
 ///
-/// Measured with `σ_d` (2026-12-24): the second halves are 0.04–0.09 of the first (`θ̂_k`
-/// 0.0038 after 0.042, `θ̂_d` 0.0059 after 0.149, `θ̂_fi` 0.0014 after 0.038). Before it,
-/// `θ̂_fi` crept at an almost constant rate (0.0576 then 0.0621) and the bar had to be 1.25×.
+/// Measured: the second halves are 0.04–0.09 of the first (`θ̂_k` 0.0038 after 0.042, `θ̂_d`
+/// 0.0059 after 0.149, `θ̂_fi` 0.0014 after 0.038). Without `σ_d`, `θ̂_fi` creeps at an almost
+/// constant rate (0.0576 then 0.0621).
 #[test]
 fn soak_600_s_full_wrench_drift_does_not_grow() {
     full_wrench_soak_checks(soak(Preset::FullWrench), "with the README's noise");

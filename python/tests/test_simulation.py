@@ -35,7 +35,7 @@ def test_trace_columns_match_the_rust_trace():
     assert set(ahpf.COLUMNS) == set(ahpf._ahpf.trace_fields())
 
 
-#: Measured on this VM (S1, AHPF, 10 s, metric window [5, 10] s, the plant's default 2
+#: Measured (S1, AHPF, 10 s, metric window [5, 10] s, the plant's default 2
 #: substeps): the tip RMS error and the internal-force RMS error of the default law and of the
 #: paper's (at 1 substep the paper's read 0.0457 mm / 0.142 N, at 4 substeps 0.0215 mm /
 #: 0.155 N). The bounds below are these figures with a 50 % margin, so a regression of the

@@ -1,5 +1,5 @@
 //! Planar 3R arm kinematics and the kinematic regressor (paper eqs. 1–2, 16;
-//! `regressors.md` §2; `ahpf-planar.md` §2).
+//! `docs/regressors.md#kinematics`; `docs/system.md#geometry`).
 //!
 //! Conventions: lengths in m, angles in rad, rates in rad/s, poses `(x m, y m, φ rad)` in the
 //! world frame. Absolute link angles are `φ_j = β + Σ_{k≤j} q_k`, `C_j = cos φ_j`,
@@ -11,7 +11,7 @@ use nalgebra::{Matrix3, RealField, Vector2, Vector3, Vector6};
 
 use crate::trig::sin_cos;
 
-/// Base of one arm: where joint 1 sits and how the arm's frame is turned (`ahpf-planar.md` §1).
+/// Base of one arm: where joint 1 sits and how the arm's frame is turned (`docs/system.md#parameters`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub struct ArmBase<T: RealField + Copy> {
@@ -21,7 +21,7 @@ pub struct ArmBase<T: RealField + Copy> {
     pub beta: T,
 }
 
-/// Cosines and sines of the three absolute link angles, `(C_j, S_j)` (`regressors.md` intro).
+/// Cosines and sines of the three absolute link angles, `(C_j, S_j)` (`docs/regressors.md#notation`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct LinkTrig<T> {
     /// `(C₁, C₂, C₃)`.
@@ -74,7 +74,7 @@ pub(crate) fn partial_sums<T: RealField + Copy>(a: &Vector3<T>) -> Vector3<T> {
     Vector3::new(s1, s2, s2 + a.z)
 }
 
-/// Absolute link angles `φ_j = β + Σ_{k≤j} q_k`, rad (`ahpf-planar.md` §1).
+/// Absolute link angles `φ_j = β + Σ_{k≤j} q_k`, rad (`docs/system.md#parameters`).
 #[inline]
 pub fn link_angles<T: RealField + Copy>(beta: T, q: &Vector3<T>) -> Vector3<T> {
     let p1 = beta + q.x;
@@ -101,7 +101,7 @@ pub fn forward_kinematics<T: RealField + Copy>(
     )
 }
 
-/// Jacobian of one arm (eq. 1, `ahpf-planar.md` §2): column k is
+/// Jacobian of one arm (eq. 1, `docs/system.md#geometry`): column k is
 /// `(−Σ_{j≥k} l_j S_j, Σ_{j≥k} l_j C_j, 1)`; maps rad/s to `(m/s, m/s, rad/s)`.
 #[inline]
 pub fn jacobian<T: RealField + Copy>(beta: T, lengths: &Vector3<T>, q: &Vector3<T>) -> Matrix3<T> {
@@ -152,7 +152,7 @@ pub fn jacobian_dot<T: RealField + Copy>(
     Matrix3::new(-x1, -x2, -x3, -y1, -y2, -y3, z, z, z)
 }
 
-/// Kinematic regressor `Y_k(q, q̇)` of one arm (eq. 2, `regressors.md` §2):
+/// Kinematic regressor `Y_k(q, q̇)` of one arm (eq. 2, `docs/regressors.md#kinematics`):
 /// `J q̇ = Y_k (l₁, l₂, l₃)ᵀ + kinematic_affine(q̇)`,
 /// `Y_k = [[−S₁ω₁, −S₂ω₂, −S₃ω₃], [C₁ω₁, C₂ω₂, C₃ω₃], [0, 0, 0]]`; units rad/s
 /// (times m gives m/s).
@@ -188,7 +188,7 @@ pub(crate) fn kinematic_regressor_from_trig<T: RealField + Copy>(
     )
 }
 
-/// The length-free part of `J q̇` (`regressors.md` §2; the paper's eq. 2 omits it):
+/// The length-free part of `J q̇` (`docs/regressors.md#kinematics`; the paper's eq. 2 omits it):
 /// `(0, 0, q̇₁+q̇₂+q̇₃)`, rad/s.
 #[inline]
 pub fn kinematic_affine<T: RealField + Copy>(qd: &Vector3<T>) -> Vector3<T> {
@@ -209,7 +209,7 @@ pub struct DualArm<T: RealField + Copy> {
 pub const PAPER_BASE_X_M: f64 = 0.505 * 0.866_025_403_784_438_6 - 0.05;
 
 impl<T: RealField + Copy> DualArm<T> {
-    /// The paper's layout (`ahpf-planar.md` §1): arm 1 at `(+d, 0)` with `β = 0`, arm 2 at
+    /// The paper's layout (`docs/system.md#parameters`): arm 1 at `(+d, 0)` with `β = 0`, arm 2 at
     /// `(−d, 0)` with `β = π`, `d = 0.505·√3/2 − 0.05 = 0.387 342 8 m` exactly (the note's
     /// rounded 0.38734 leaves the grippers 0.299 994 6 m apart at `q0` instead of 0.30 m).
     #[inline]
@@ -296,7 +296,7 @@ impl<T: RealField + Copy> DualArm<T> {
     }
 
     /// The two diagonal blocks of `Y_k,D = blockdiag(Y_k(q₁, q̇₁; β₁), Y_k(q₂, q̇₂; β₂))`
-    /// (eq. 2, `regressors.md` §2): `J_D q̇_D = Y_k,D θ_k + (0, 0, ω₁₃, 0, 0, ω₂₃)`.
+    /// (eq. 2, `docs/regressors.md#kinematics`): `J_D q̇_D = Y_k,D θ_k + (0, 0, ω₁₃, 0, 0, ω₂₃)`.
     #[inline]
     pub fn kinematic_regressor(&self, q: &Vector6<T>, qd: &Vector6<T>) -> [Matrix3<T>; 2] {
         let [b1, b2] = &self.bases;

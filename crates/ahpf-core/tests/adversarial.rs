@@ -1,4 +1,4 @@
-//! Adversarial inputs to [`Controller::step`] (issue 6, "Fuzzing"): 10⁵ proptest cases per
+//! Adversarial inputs to [`Controller::step`] (`docs/validation.md#fuzzing`): 10⁵ proptest cases per
 //! scalar type (f64 and f32), each a sequence of 1–6 calls, over arbitrary measurements,
 //! references, surfaces and `dt` — NaN, ±∞, ±0, subnormals, huge and tiny magnitudes of
 //! either sign, arbitrary bit patterns, and plausible values near a consistent trajectory so

@@ -1,4 +1,4 @@
-//! Issue 12, hypothesis 2: can the joint torques tell the opposed F/T force biases along the
+//! Can the joint torques tell the opposed F/T force biases along the
 //! grasp line (which the wrist-wrench equations cannot tell from a squeeze) during the
 //! standard tare maneuver?
 //!

@@ -1,4 +1,4 @@
-//! The estimators beside the law (`ahpf-planar.md` §4): the signed contact force (eq. 15),
+//! The estimators beside the law (`docs/law.md#estimators`): the signed contact force (eq. 15),
 //! the paper's COM estimator (eq. 19) and the wrist-wrench RLS identification of mass, COM
 //! and inertia.
 //!

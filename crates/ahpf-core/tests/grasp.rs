@@ -1,4 +1,4 @@
-//! Grasp geometry (eqs. 3–4, 12–13, `ahpf-planar.md` §2) against independent computations.
+//! Grasp geometry (eqs. 3–4, 12–13, `docs/system.md#geometry`) against independent computations.
 //!
 //! The implementation runs in `T ∈ {f64, f32}`; every oracle runs in f64: rigid-body twist
 //! transfer written from positions alone, pseudo-inverses from the normal equations (LU),

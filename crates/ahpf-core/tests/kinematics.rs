@@ -1,4 +1,4 @@
-//! Kinematics (eqs. 1–2, `regressors.md` §2) against independent computations.
+//! Kinematics (eqs. 1–2, `docs/regressors.md#kinematics`) against independent computations.
 //!
 //! The implementation under test is evaluated in `T ∈ {f64, f32}`; every oracle (an
 //! independent forward kinematics written here, fourth-order central finite differences) runs
@@ -66,7 +66,7 @@ fn beta() -> impl Strategy<Value = f64> {
 
 // ---------------------------------------------------------------- checks
 
-/// `ahpf-planar.md` §1: the paper's initial joints with the true lengths put EE1 at
+/// `docs/system.md#parameters`: the paper's initial joints with the true lengths put EE1 at
 /// (0.150, 0.59891, 150°) and EE2 at (−0.150, 0.59891, 30°).
 fn check_fk_paper_initial_pose<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {
     let arm = DualArm::<T>::paper();

@@ -1,4 +1,4 @@
-//! The Gaussian-damped pseudoinverse (eq. 27, `ahpf-planar.md` §2) against independent
+//! The Gaussian-damped pseudoinverse (eq. 27, `docs/system.md#geometry`) against independent
 //! computations.
 //!
 //! Oracles (f64): `try_inverse` and nalgebra's 3×3 SVD `pseudo_inverse` far from

@@ -1,4 +1,4 @@
-//! Regressors (eqs. 35–40, `regressors.md` §1 and §3) against independent computations.
+//! Regressors (eqs. 35–40, `docs/regressors.md`) against independent computations.
 //!
 //! The implementation under test is evaluated in `T ∈ {f64, f32}`; every oracle runs in f64
 //! and is written here without the crate: a planar recursive Newton–Euler for the arm
@@ -64,7 +64,7 @@ fn phys() -> impl Strategy<Value = Phys> {
         .prop_map(|(l, m, d, i)| Phys { l, m, d, i })
 }
 
-/// θ_d of `regressors.md` §1 from physical parameters (c_xj = d_j, c_yj = 0).
+/// θ_d of `docs/regressors.md#dynamics` from physical parameters (c_xj = d_j, c_yj = 0).
 fn theta_d_of(p: &Phys) -> SVector<f64, 9> {
     let [l1, l2, _] = p.l;
     let [m1, m2, m3] = p.m;
@@ -152,7 +152,7 @@ fn mass_rne(beta: f64, p: &Phys, q: [f64; 3]) -> Matrix3<f64> {
 
 // ---------------------------------------------------------------- dynamics checks
 
-/// eq. 35 / `regressors.md` §1: `Y_d θ_d = M q̈_r + C q̇_r + g` against the RNE oracle,
+/// eq. 35 / `docs/regressors.md#dynamics`: `Y_d θ_d = M q̈_r + C q̇_r + g` against the RNE oracle,
 /// random states and random physical parameters inside the p = 9 model, β ∈ {0, π}.
 fn check_yd_vs_rne<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {
     let strat = (
@@ -231,7 +231,7 @@ fn check_skew<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {
 both!(mdot_minus_2c_is_skew_symmetric, check_skew, 1e-9, 2e-5);
 
 /// `arm_dynamics_parameters` is θ_d of mid-length COMs with `I = m l²/12`, and reproduces the
-/// values printed in `regressors.md` §1 for the paper's arms.
+/// values printed in `docs/regressors.md#dynamics` for the paper's arms.
 fn check_dyn_params<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {
     let paper = to64(&arm_dynamics_parameters(
         &v3::<T>([0.400, 0.285, 0.220]),
@@ -241,7 +241,7 @@ fn check_dyn_params<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {
         0.506667, 0.121837, 0.016133, 0.199500, 0.044000, 0.031350, 1.400000, 0.498750, 0.110000,
     ]);
     let e_table = (paper - table).amax();
-    eprintln!("{name}: regressors.md table max error {e_table:.3e}");
+    eprintln!("{name}: docs/regressors.md table max error {e_table:.3e}");
     assert!(e_table <= 6e-7, "{paper:?}");
     let strat = (
         prop::array::uniform3(0.1..0.6f64),
@@ -267,7 +267,7 @@ both!(
     1e-5
 );
 
-/// Minimality (`regressors.md` §1): the stacked `Y_d` over 200 random states has rank 9, and
+/// Minimality (`docs/regressors.md#dynamics`): the stacked `Y_d` over 200 random states has rank 9, and
 /// θ_d over random physical parameters spans ℝ⁹ (SVD of the 9×9 Gram matrices).
 fn check_rank<T: RealField + Copy + Into<f64>>(name: &str, _tol: f64) {
     let mut runner = proptest::test_runner::TestRunner::deterministic();
@@ -347,7 +347,7 @@ fn jd_fd(l: [f64; 6], q: [f64; 6]) -> SMatrix<f64, 6, 6> {
     jd
 }
 
-/// `J_oi = [[1, 0, −r_y], [0, 1, r_x], [0, 0, 1]]` (`ahpf-planar.md` §2).
+/// `J_oi = [[1, 0, −r_y], [0, 1, r_x], [0, 0, 1]]` (`docs/system.md#geometry`).
 fn j_oi(r: [f64; 2]) -> Matrix3<f64> {
     Matrix3::new(1.0, 0.0, -r[1], 0.0, 1.0, r[0], 0.0, 0.0, 1.0)
 }
@@ -374,7 +374,7 @@ fn config() -> impl Strategy<Value = ([f64; 6], [f64; 6])> {
 
 // ---------------------------------------------------------------- object-term checks
 
-/// `regressors.md` §3: `J_Dᵀ v = Λ(q_D, v) ϑ` for random `v`, J_D by FD of the FK.
+/// `docs/regressors.md#object-terms`: `J_Dᵀ v = Λ(q_D, v) ϑ` for random `v`, J_D by FD of the FK.
 fn check_lambda<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {
     let strat = (config(), prop::array::uniform6(-30.0..30.0f64));
     run_prop(name, 256, tol, strat, |((l, q), v)| {

@@ -1,4 +1,4 @@
-//! Issue 12 on synthetic data: the tare maneuver's reference, the decorrelated (GLS) RLS
+//! On synthetic data: the tare maneuver's reference, the decorrelated (GLS) RLS
 //! against an independent batch generalised-least-squares solution, and excitation gating
 //! over a long static hold (`estimators::rls`, `RLS.md`).
 //!
@@ -527,8 +527,7 @@ fn static_hold_keeps_the_covariance_bounded_and_says_the_mass_is_unknown() {
     // later falls, the prior's re-weighting (module doc, "Uncertainty") then lifts such a
     // direction slightly above its prior: 1.6e-5 relative here (at samples 49 650 and 50 050,
     // scale 1.157 → 1.132 and 1.120 → 1.080). Plain exponential forgetting would wind up by
-    // e⁶⁰; the bar is on windup, with that overshoot inside it. (Until 2026-12-23 this bar was
-    // 1e-6, which the rounding of that day's code happened to meet.)
+    // e⁶⁰; the bar is on windup, with that overshoot inside it.
     assert!(
         r.max_var_ratio <= 1.0 + 1e-4,
         "variance above its prior: {:e}",

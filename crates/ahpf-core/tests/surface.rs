@@ -1,4 +1,4 @@
-//! Constraint surfaces (eqs. 5–7, `ahpf-planar.md` §1) against hand computations of the
+//! Constraint surfaces (eqs. 5–7, `docs/system.md#parameters`) against hand computations of the
 //! scenarios S2 (sloped ceiling) and S3 (disc), and rejection of invalid surfaces.
 //!
 //! The hand values are written as decimal literals worked out from the design note's

@@ -137,7 +137,7 @@ pub fn floats_opt<const N: usize>(
     copy_checked(&ro, name, shape, finite)
 }
 
-/// A real number (int or float, not bool); non-finite values pass (the caller validates).
+/// A real number (int or float, not bool); non-finite values are accepted (the caller validates).
 pub fn real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
     if obj.is_instance_of::<PyBool>() {
         return Err(PyTypeError::new_err(format!(

@@ -358,7 +358,7 @@ impl Controller {
         convert::state_item(py, &self.state, &self.diagnostics(), "theta_k")
     }
 
-    /// θ̂_d: arm dynamics parameters per arm (lumped, regressors.md §1), (2, 9).
+    /// θ̂_d: arm dynamics parameters per arm (lumped, docs/regressors.md#dynamics), (2, 9).
     #[getter]
     fn theta_d<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         convert::state_item(py, &self.state, &self.diagnostics(), "theta_d")

@@ -1,6 +1,6 @@
 //! The environment the tool tip touches: the core's [`Surface<f64>`] (the controller knows it,
 //! assumption 3; the simulator uses the same type), as the plant evaluates it for the penalty
-//! contact `λ_t = K_t·max(d, 0)` along the outward normal (`ahpf-planar.md` §1).
+//! contact `λ_t = K_t·max(d, 0)` along the outward normal (`docs/system.md#parameters`).
 
 use ahpf_core::surface::Surface;
 use nalgebra::Vector2;

@@ -1,4 +1,4 @@
-//! The sensor model: what a controller sees of the plant (`ahpf-planar.md` §1, "Sensors").
+//! The sensor model: what a controller sees of the plant (`docs/system.md#sensors`).
 //!
 //! * Joint encoders: `q` with white Gaussian noise, `q̇` with its own (default zero) noise.
 //! * Vision: poses `(x, y, θ)` of both end-effectors and the tool tip and their twists, with
@@ -72,7 +72,7 @@ impl Default for SensorConfig {
 }
 
 impl SensorConfig {
-    /// The README's (issue 6's) sensor noise: vision 0.1 mm / 1 mrad on poses and 0.5 mm/s
+    /// The standard sensor noise of the docs (`docs/simulator.md#sensors`): vision 0.1 mm / 1 mrad on poses and 0.5 mm/s
     /// (0.5 mrad/s) on twists, wrist F/T 0.5 N / 0.05 N·m, all white; encoders exact; no bias,
     /// latency or dropout.
     pub fn readme_noise(seed: u64) -> Self {

@@ -1,4 +1,4 @@
-//! Issue 12: the F/T biases fused from the joint torques and the wrist-wrench RLS
+//! The F/T biases fused from the joint torques and the wrist-wrench RLS
 //! (`ahpf_core::estimators::grasp_bias`), in closed loop on the rapier plant (whose arm
 //! dynamics are rapier's multibodies, not the core's regressor), against the plant's truth.
 //!
@@ -84,8 +84,8 @@ fn readme(bias: [[f64; 3]; 2], seed: u64) -> SensorConfig {
     }
 }
 
-/// Issue 12's bias on the grasp line, with the README's noise: the true squeeze within
-/// issue 3's 0.5 N bar in every scenario (measured 0.089–0.133 N with the default law's wrench
+/// A bias pair on the grasp line, with the README's noise: the true squeeze within
+/// the baseline 0.5 N bar in every scenario (measured 0.089–0.133 N with the default law's wrench
 /// fusion; 0.23–0.24 N with this estimator alone), the other internal components within 0.5
 /// (0.20–0.40); without the estimator both are ~3.1–3.2 and ~2.4. The fused squeeze-direction bias is within 0.1 N of the plant's (0.014–0.036 N),
 /// and the vision length fit within 0.05 mm (0.4–6 µm).

@@ -1,4 +1,4 @@
-//! The Monte-Carlo sweep (issue 12): every draw replays bit for bit from its seed alone, on
+//! The Monte-Carlo sweep: every draw replays bit for bit from its seed alone, on
 //! any thread count and any split of the sweep, and bad options are typed errors. Short runs
 //! (6 s: metric window [5, 6] s) keep this test fast.
 
@@ -170,7 +170,7 @@ fn known_vision_latency_is_predicted_over_so_a_delayed_camera_does_not_lag() {
     assert!(told <= 0.2 && told < 0.5 * blind, "{told} vs {blind}");
 }
 
-/// Regression: the default law's tare maneuver (12 mm at 5.3/6.1 Hz, as first landed) drove
+/// Regression: the default law's tare maneuver at 12 mm (5.3/6.1 Hz) drove
 /// the wrist wrenches past their 500 N limit with 2 or 3 periods of vision latency, on the
 /// design plant (`WrenchTooLarge` 1–4 s into the tare, told the latency or not). The 9 mm
 /// maneuver runs through, and with the latency told the S1 tip stays within its 0.2 mm bar.

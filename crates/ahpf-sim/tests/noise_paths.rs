@@ -1,8 +1,8 @@
-//! Issue 12: sensor noise into the true internal wrench (squeeze), closed loop on the rapier
+//! Sensor noise into the true internal wrench (squeeze), closed loop on the rapier
 //! plant, against the simulator's ground truth.
 //!
 //! At twice the README's noise (vision 0.2 mm / 2 mrad / 1 mm/s, F/T 1 N / 0.1 N·m, no bias,
-//! no latency) the default law missed issue 3's squeeze bar (0.5 N RMS) in S1 and S2: the
+//! no latency) the default law missed the baseline squeeze bar (0.5 N RMS) in S1 and S2: the
 //! vision headings alone left 0.52 / 0.82 N, the F/T noise alone 0.43 / 0.46 N (one source at
 //! a time, `estimators::vision` and `estimators::wrench` module docs). The encoder-aided
 //! headings and the F/T–joint-torque wrench fusion of [`Preset::FullWrench`]'s AHPF bring
@@ -16,7 +16,7 @@ use ahpf_sim::runner::{RunOptions, Simulation};
 use ahpf_sim::scenario::ScenarioId;
 use ahpf_sim::sensors::SensorConfig;
 
-/// Issue 3's squeeze bar, N RMS.
+/// The baseline squeeze bar, N RMS.
 const SQUEEZE_BAR_N: f64 = 0.5;
 
 /// The README's noise ×2 (vision poses and twists, F/T), nothing else.

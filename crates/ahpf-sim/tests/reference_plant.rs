@@ -46,7 +46,7 @@ fn max_abs_diff(a: &[f64], b: &[f64]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The closed-form model of `regressors.md` §1 for our arms (COMs on the link axes):
+/// The closed-form model of `docs/regressors.md#dynamics` for our arms (COMs on the link axes):
 /// `M = Σ_j Z_j 𝟙_j𝟙_jᵀ + Σ_{k<j} l_kX_j cos ψ (𝟙_k𝟙_jᵀ + 𝟙_j𝟙_kᵀ)`,
 /// `C = Σ_{k<j} l_kX_j sin ψ (ω_k 𝟙_j𝟙_kᵀ − ω_j 𝟙_k𝟙_jᵀ)`, `g = g Σ_j X_j C_j 𝟙_j`,
 /// written here from the physical parameters only to cross-check the RNE.
@@ -102,7 +102,7 @@ fn closed_form_model(arm: usize, q: &[f64; 3], qd: &[f64; 3]) -> (Matrix3<f64>, 
 // Self-tests of the reference plant.
 // ---------------------------------------------------------------------------------------
 
-/// The RNE-derived `M` and `C q̇ + g` agree with the closed form of `regressors.md` §1,
+/// The RNE-derived `M` and `C q̇ + g` agree with the closed form of `docs/regressors.md#dynamics`,
 /// `M` is symmetric positive definite, and `RNE(q, 0, 0; F; g = 0) = Jᵀ F`.
 #[test]
 fn rne_matches_closed_form_model() {
@@ -162,7 +162,7 @@ fn block_solver_matches_augmented_system() {
     assert!(worst.0 < 1e-9 && worst.1 < 1e-9, "{worst:?}");
 }
 
-/// Initial geometry as in `ahpf-planar.md` §1: EE1 = (0.150, 0.59891, 150°),
+/// Initial geometry as in `docs/system.md#parameters`: EE1 = (0.150, 0.59891, 150°),
 /// EE2 = (−0.150, 0.59891, 30°), tip at (0, y₀), welds satisfied.
 #[test]
 fn initial_configuration_matches_design_note() {
@@ -797,13 +797,13 @@ mod vs_rapier {
         assert!(failures.is_empty(), "{failures:#?}");
     }
 
-    /// The accuracy/speed curve of `crates/ahpf-sim/SPEED.md`: every solver setting against
+    /// The accuracy/speed curve of `docs/performance.md`: every solver setting against
     /// the reference plant in the three scenarios, printed as a markdown table (worst of the
     /// three: max |Δq| over 2 s, largest per-component wrench RMS, largest loop violation).
     /// A measurement, not a check; run with
     /// `cargo test --release -p ahpf-sim --test reference_plant -- --ignored --nocapture curve`.
     #[test]
-    #[ignore = "measurement for SPEED.md (~1 min)"]
+    #[ignore = "measurement for docs/performance.md (~1 min)"]
     fn accuracy_curve() {
         let mut settings = Vec::new();
         for substeps in [1, 2, 4, 8] {
@@ -823,7 +823,7 @@ mod vs_rapier {
     /// The same curve for layout A (`PlantLayout::ImpulseJoints`: every joint an impulse
     /// joint); run with `… -- --ignored --nocapture accuracy_curve_layout_a`.
     #[test]
-    #[ignore = "measurement for SPEED.md (~1 min)"]
+    #[ignore = "measurement for docs/performance.md (~1 min)"]
     fn accuracy_curve_layout_a() {
         let mut settings = Vec::new();
         for substeps in [1, 2, 4, 8] {

@@ -1,4 +1,4 @@
-//! Issue 12 in closed loop: the default law (`full-wrench`) runs its tare maneuver
+//! In closed loop: the default law (`full-wrench`) runs its tare maneuver
 //! (`RlsConfig::tared_by_maneuver`, `TarePlan::standard`) before each scenario, then the
 //! scenario; the wrist-wrench RLS identifies the payload and both wrists' F/T biases. With the
 //! README's sensor noise and 2 N / 0.2 N·m biases on each wrist, measured against the plant's
@@ -120,7 +120,7 @@ fn print(label: &str, o: &Outcome) {
 }
 
 /// The presets: the tare belongs to `full-wrench` only; the paper's law keeps no tare and the
-/// tared-sensor prior (its metrics are unchanged by issue 12).
+/// tared-sensor prior (its metrics are unchanged by the tare).
 #[test]
 fn only_the_default_law_runs_a_tare() {
     let fw = default_law(ScenarioId::S1);

@@ -32,7 +32,7 @@ use plant::{
 
 /// Control cycles per run: 10 s at 1 kHz.
 pub const CYCLES: usize = 10_000;
-/// Metrics are taken over t ∈ [5, 10] s (`ahpf-planar.md` §5).
+/// Metrics are taken over t ∈ [5, 10] s (`docs/system.md#scenarios`).
 pub const METRICS_FROM: usize = 5_000;
 
 /// Every check passed.

@@ -1,5 +1,5 @@
 //! The plant's own dynamics against an independent model (ahpf-core's closed-form regressor,
-//! `regressors.md` §1, the model the plant used before it had its own) and against physics
+//! `docs/regressors.md#dynamics`, the model the plant used before it had its own) and against physics
 //! (energy conservation of a free arm); its geometry against the paper system.
 
 mod common;
@@ -153,7 +153,7 @@ fn free_arm_conserves_energy() {
 }
 
 /// The plant's arm bases are the paper system's, `x = ±(0.505·√3/2 − 0.05)` m
-/// (`ahpf-planar.md` §1), and the controller's `DualArm::paper` within its rounding
+/// (`docs/system.md#parameters`), and the controller's `DualArm::paper` within its rounding
 /// (it uses ±0.38734 m, 2.8 µm off).
 #[test]
 fn bases_are_the_paper_systems() {

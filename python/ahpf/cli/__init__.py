@@ -80,7 +80,7 @@ def _common(p: argparse.ArgumentParser, several: bool = False) -> None:
     p.add_argument("--layout", choices=("multibody", "impulse"), default=None,
                    help=f"the plant's joint layout, at its own default resolution (default: "
                         f"{DEFAULTS['layout']}: every joint an impulse joint; multibody: layout C, "
-                        "see crates/ahpf-sim/SPEED.md)")
+                        "see docs/performance.md)")
     p.add_argument("--raw-step", action="store_true",
                    help="apply the trajectories' start offsets as a raw step at t = 0 "
                         f"(default: blended in over {DEFAULTS['blend_s']:g} s)")

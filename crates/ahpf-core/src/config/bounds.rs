@@ -11,7 +11,7 @@ use crate::estimators::InertialEstimate;
 pub struct InitialEstimates<T: RealField + Copy> {
     /// `θ̂_k(0)`: the six link lengths, m.
     pub theta_k: Vector6<T>,
-    /// `θ̂_d(0)` per arm (regressors.md §1 lumped parameters).
+    /// `θ̂_d(0)` per arm (docs/regressors.md#dynamics lumped parameters).
     pub theta_d: [SVector<T, 9>; 2],
     /// `θ̂_Jod(0) = (m̂_o ϑ; Î_o ϑ)`.
     pub theta_jod: SVector<T, 14>,

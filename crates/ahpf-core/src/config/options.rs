@@ -153,7 +153,7 @@ pub struct ContactHysteresis<T> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]
 pub enum ContactDetection<T> {
-    /// The landed reading of the paper: contact when `λ̂_t > limits.contact_threshold_n`; the
+    /// The paper's reading: contact when `λ̂_t > limits.contact_threshold_n`; the
     /// force terms of eqs. 25 and 44 act whenever a surface is given, also in free air.
     ForceThreshold,
     /// [`ContactHysteresis`], and the contact-force terms of eqs. 44 and 47 (torque, `Y_ft`

@@ -1,6 +1,6 @@
 //! Online estimators that run beside the law: the tip contact force (eq. 15), the paper's
 //! COM estimator (eq. 19) and a wrist-wrench least-squares identification of the object's
-//! mass, COM and inertia (beyond the paper; see `ahpf-planar.md` §4).
+//! mass, COM and inertia (beyond the paper; see `docs/law.md#estimators`).
 
 pub mod com;
 pub mod contact;

@@ -16,7 +16,7 @@
 //!
 //! The vision headings are the law's noisiest input: at the README's 1 mrad, filtered as
 //! above with `τ` = 20 ms, 2× that noise alone left 0.82 N RMS of true squeeze in S2 and
-//! 0.52 N in S1 (the position noise 0.08 N, the twist noise ≤ 0.17 N; issue 12). Yet the
+//! 0.52 N in S1 (the position noise 0.08 N, the twist noise ≤ 0.17 N). Yet the
 //! headings need no vision at high frequency: every frame is welded to its end-effector, and
 //! an end-effector's heading is `φ_i = β_i + q_i1 + q_i2 + q_i3` exactly, from the encoders
 //! and the known base angle alone, with no link length (the heading row of `J_i` is
@@ -202,8 +202,8 @@ impl<T: RealField + Copy> VisionFilter<T> {
 mod tests {
     use super::*;
 
-    /// Regression (issue 10): the filter guessed stale frames by bitwise equality with the
-    /// previous one; the sensor's flag says it now. A frame flagged stale is only predicted
+    /// Regression: stale frames are not guessed by bitwise equality with the previous one;
+    /// the sensor's flag says so. A frame flagged stale is only predicted
     /// over with the twist, whatever its values; a fresh one equal to the last is corrected
     /// towards as any other.
     #[test]

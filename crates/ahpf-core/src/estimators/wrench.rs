@@ -6,7 +6,7 @@
 //! loop at about `γ` rad/s (the internal wrench follows the torque algebraically in a rigid
 //! chain), so it passes the noise in a band of `γ/4` Hz whatever filter sits inside the loop.
 //! Measured at 2× the README's F/T noise (1 N): 0.46 N RMS of true squeeze in S2, scaling as
-//! `√γ` (0.33 N at γ = 30, 0.82 N at γ = 500; issue 12).
+//! `√γ` (0.33 N at γ = 30, 0.82 N at γ = 500).
 //!
 //! A second, noise-free measurement of each wrist wrench is in the arm's own dynamics (eq. 31,
 //! each arm alone): `τ_i = M_i(q_i)q̈_i + C_i q̇_i + g_i(q_i) + J_iᵀ F_ei`, i.e.
@@ -26,8 +26,8 @@
 //!
 //! `ĉ ← ĉ + k (F_meas − F_model − ĉ)`, `k = dt/(τ_c + dt)`, `F̂ = F_model + ĉ`:
 //!
-//! the low-pass (time constant `τ_c`) of the F/T reading plus the high-pass of the model, so
-//! the F/T noise is divided by `√((2τ_c + dt)/dt)` (10 at `τ_c` = 50 ms) and the model's
+//! the F/T reading low-pass filtered with time constant `τ_c` plus the high-pass of the model,
+//! so the F/T noise is divided by `√((2τ_c + dt)/dt)` (10 at `τ_c` = 50 ms) and the model's
 //! error appears only through its rate of change, times `τ_c`. The F/T biases stay in `F̂`
 //! (its low frequencies are the sensor's), so the identification's bias handling is
 //! unchanged. Where `Ĵ_i` is singular (no model wrench) or before the first applied torque,

@@ -1,16 +1,16 @@
-//! The arm dynamics regressor `Y_d` of one 3R arm (eq. 35, `regressors.md` §1), its
+//! The arm dynamics regressor `Y_d` of one 3R arm (eq. 35, `docs/regressors.md#dynamics`), its
 //! parameters and mass matrix.
 
 use nalgebra::{ArrayStorage, Matrix3, RealField, SMatrix, SVector, Vector3, Vector6};
 
 use crate::kinematics::{DualTrig, LinkTrig, head3, link_trig, partial_sums, tail3};
 
-/// Number of lumped dynamic parameters per arm, `p = 9` (`regressors.md` §1, COMs on the
+/// Number of lumped dynamic parameters per arm, `p = 9` (`docs/regressors.md#dynamics`, COMs on the
 /// link axes).
 pub const ARM_DYN_PARAMS: usize = 9;
 
 /// Slotine–Li dynamics regressor `Y_d(q, q̇, q̇_r, q̈_r)` of one 3R arm (eq. 35,
-/// `regressors.md` §1 table), 3×9, such that
+/// `docs/regressors.md#dynamics` table), 3×9, such that
 /// `Y_d θ_d = M(q) q̈_r + C(q, q̇) q̇_r + g(q)` (N·m) with
 /// `θ_d = (Z₁, Z₂, Z₃, l₁X₂, l₁X₃, l₂X₃, X₁, X₂, X₃)` (kg·m², kg·m).
 ///
@@ -47,7 +47,7 @@ pub fn arm_dynamics_regressors<T: RealField + Copy>(
 }
 
 /// The arm dynamics regressor `Y_d` (eq. 35) by its 15 structurally non-zero entries, named
-/// by column (`regressors.md` §1 table): column k of `Y_d` is
+/// by column (`docs/regressors.md#dynamics` table): column k of `Y_d` is
 ///
 /// `a₁(1,0,0)`, `a₂(1,1,0)`, `a₃(1,1,1)`, `(y4₁, y4₂, 0)`, `(y5₁, y5₂, y5₂)`, `(y6₁, y6₁, y6₃)`,
 /// `g₁(1,0,0)`, `g₂(1,1,0)`, `g₃(1,1,1)`.
@@ -195,7 +195,7 @@ fn arm_regressor_from_trig<T: RealField + Copy>(
     }
 }
 
-/// True `θ_d` (`regressors.md` §1) for links with mid-length COM and inertia `m l²/12` about
+/// True `θ_d` (`docs/regressors.md#dynamics`) for links with mid-length COM and inertia `m l²/12` about
 /// the COM: `Z₁ = m₁l₁²/3 + (m₂+m₃)l₁²`, `Z₂ = m₂l₂²/3 + m₃l₂²`, `Z₃ = m₃l₃²/3` (kg·m²),
 /// `X₁ = m₁l₁/2 + (m₂+m₃)l₁`, `X₂ = m₂l₂/2 + m₃l₂`, `X₃ = m₃l₃/2` (kg·m); lengths m, masses kg.
 #[inline]
@@ -226,7 +226,7 @@ pub fn arm_dynamics_parameters<T: RealField + Copy>(
     ]]))
 }
 
-/// Joint-space mass matrix `M(q)` (kg·m²) of one arm from `θ_d` (`regressors.md` §1, "The
+/// Joint-space mass matrix `M(q)` (kg·m²) of one arm from `θ_d` (`docs/regressors.md#dynamics`, "The
 /// model behind it"): `M = Σ_j Z_j𝟙_j𝟙_jᵀ + Σ_{k<j} l_kX_j cos ψ_kj (𝟙_k𝟙_jᵀ + 𝟙_j𝟙_kᵀ)`,
 /// `ψ₁₂ = q₂`, `ψ₁₃ = q₂ + q₃`, `ψ₂₃ = q₃`. Independent of the base angle.
 #[inline]

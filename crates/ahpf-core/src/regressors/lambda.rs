@@ -1,12 +1,12 @@
 //! The bilinear lumping `J_Dᵀ v = Λ(q_D, v) ϑ` and the regressors built on it: object
-//! (eq. 38), contact (eq. 39) and internal (eq. 40) (`regressors.md` §3).
+//! (eq. 38), contact (eq. 39) and internal (eq. 40) (`docs/regressors.md#object-terms`).
 
 use nalgebra::{ArrayStorage, RealField, SMatrix, SVector, Vector3, Vector6};
 
 use crate::kinematics::{DualArm, DualTrig, LinkTrig, head3, link_trig, tail3};
 
 /// The 7 columns of `Λ` for one arm block: `(v_θ𝟙₃, 𝟙₁p₁, 𝟙₂p₂, 𝟙₃p₃)` with
-/// `p_j = −S_j v_x + C_j v_y` (`regressors.md` §3).
+/// `p_j = −S_j v_x + C_j v_y` (`docs/regressors.md#object-terms`).
 #[inline]
 fn lambda_block<T: RealField + Copy>(t: &LinkTrig<T>, v: &Vector3<T>) -> (T, [T; 3]) {
     let [c1, c2, c3] = t.c;
@@ -152,7 +152,7 @@ fn dual_trig<T: RealField + Copy>(arm: &DualArm<T>, q: &Vector6<T>) -> [LinkTrig
     [link_trig(b1.beta, &head3(q)), link_trig(b2.beta, &tail3(q))]
 }
 
-/// `Λ(q_D, v)` (6×7, `regressors.md` §3) with `J_Dᵀ v = Λ(q_D, v) ϑ`,
+/// `Λ(q_D, v)` (6×7, `docs/regressors.md#object-terms`) with `J_Dᵀ v = Λ(q_D, v) ϑ`,
 /// `ϑ = (1, l₁₁, l₁₂, l₁₃, l₂₁, l₂₂, l₂₃)` (see [`lumped_lengths`]). Column 0 is
 /// `(v¹_θ𝟙₃; v²_θ𝟙₃)`; the column of `l_ij` holds `𝟙_j(−S_ij v^i_x + C_ij v^i_y)` in block i.
 /// `v` is a pair of planar wrenches `(f_x N, f_y N, τ_z N·m)` (or any 6-vector); the product
@@ -166,7 +166,7 @@ pub fn lambda_map<T: RealField + Copy>(
     lambda_from_trig(&dual_trig(arm, q), v).matrix()
 }
 
-/// Object regressor `Y_Jod` (eq. 38, `regressors.md` §3), 6×14:
+/// Object regressor `Y_Jod` (eq. 38, `docs/regressors.md#object-terms`), 6×14:
 /// `Y_Jod θ_Jod = J_Dᵀ P (M_o ẍ_or + g_o)` (N·m) with `P = (J_oᵀ)⁺` (6×3, given),
 /// `M_o = diag(m_o, m_o, I_o)`, `g_o = (0, m_o g, 0)`; `Y_Jod = [Λ(P w_m), Λ(P w_I)]`,
 /// `w_m = (ẍ_or, ÿ_or + g, 0)`, `w_I = (0, 0, θ̈_or)`; `θ_Jod` from [`object_parameters`].
@@ -200,7 +200,7 @@ pub fn object_regressor_with<T: RealField + Copy>(
     }
 }
 
-/// Contact-force regressor `Y_ft = Λ(P 𝓡⁻ᵀ J_tᵀ)` (eq. 39, `regressors.md` §3), 6×7 (m):
+/// Contact-force regressor `Y_ft = Λ(P 𝓡⁻ᵀ J_tᵀ)` (eq. 39, `docs/regressors.md#object-terms`), 6×7 (m):
 /// `Y_ft ϑ λ_t = J_Dᵀ (J_oᵀ)⁺ 𝓡⁻ᵀ J_tᵀ λ_t` (N·m for `λ_t` in N), `θ_ft = ϑ`.
 /// `r_inv_t_jt` is the 3-vector `𝓡⁻ᵀ J_tᵀ` (unitless, unitless, m), `p = (J_oᵀ)⁺`.
 #[inline]
@@ -225,9 +225,9 @@ pub fn contact_regressor_with<T: RealField + Copy>(
     lambda_from_trig(&trig.0, &v)
 }
 
-/// Internal-force regressor `Y_fI = Λ(𝓕ᵀ)` (eq. 40, `regressors.md` §3), 6×7:
+/// Internal-force regressor `Y_fI = Λ(𝓕ᵀ)` (eq. 40, `docs/regressors.md#object-terms`), 6×7:
 /// `Y_fI ϑ λ_I = J_Dᵀ 𝓕ᵀ λ_I` (N·m for `λ_I` in N), `θ_fI = ϑ`. `f_t` is the 6-vector `𝓕ᵀ`
-/// (`ahpf-planar.md` §2); with no moment rows the first column is zero.
+/// (`docs/system.md#geometry`); with no moment rows the first column is zero.
 #[inline]
 pub fn internal_regressor<T: RealField + Copy>(
     arm: &DualArm<T>,
@@ -246,7 +246,7 @@ pub fn internal_regressor_with<T: RealField + Copy>(
     lambda_from_trig(&trig.0, f_t)
 }
 
-/// `ϑ = (1, l₁₁, l₁₂, l₁₃, l₂₁, l₂₂, l₂₃)` (`regressors.md` §3) from the six link lengths
+/// `ϑ = (1, l₁₁, l₁₂, l₁₃, l₂₁, l₂₂, l₂₃)` (`docs/regressors.md#object-terms`) from the six link lengths
 /// `θ_k` (m); also `θ_ft` and `θ_fI`. The leading 1 is a known constant.
 #[inline]
 pub fn lumped_lengths<T: RealField + Copy>(theta_k: &Vector6<T>) -> SVector<T, 7> {
@@ -254,7 +254,7 @@ pub fn lumped_lengths<T: RealField + Copy>(theta_k: &Vector6<T>) -> SVector<T, 7
     SVector::from_array_storage(ArrayStorage([[T::one(), a, b, c, d, e, f]]))
 }
 
-/// `θ_Jod = (m_o ϑ; I_o ϑ)` (eq. 38, `regressors.md` §3): the object mass `m_o` (kg) and
+/// `θ_Jod = (m_o ϑ; I_o ϑ)` (eq. 38, `docs/regressors.md#object-terms`): the object mass `m_o` (kg) and
 /// inertia `I_o` (kg·m²) times [`lumped_lengths`] (m).
 #[inline]
 pub fn object_parameters<T: RealField + Copy>(

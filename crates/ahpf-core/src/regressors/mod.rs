@@ -1,5 +1,5 @@
 //! Closed-form regressors of the planar dual-arm AHPF (paper eqs. 35–40;
-//! `regressors.md` §1 and §3).
+//! `docs/regressors.md`).
 //!
 //! - [`arm_dynamics_regressor`]: `Y_d θ_d = M q̈_r + C(q, q̇) q̇_r + g(q)` for one 3R arm in the
 //!   vertical plane (eq. 35), `p = 9` lumped parameters.

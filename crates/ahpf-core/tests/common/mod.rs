@@ -73,7 +73,7 @@ pub fn run_prop<S: Strategy>(
     };
     // A fixed seed, so that a CI failure is reproducible and CI is not a lottery on the tails;
     // `AHPF_PROPTEST_RANDOM=1` explores fresh random cases instead (the pinv's f32 scaled-matrix
-    // bar is exceeded there in ~1.5 % of 2048-case runs at κ ~ 1e5: issue 11's closing note).
+    // bar is exceeded there in ~1.5 % of 2048-case runs at κ ~ 1e5).
     let mut runner = if std::env::var_os("AHPF_PROPTEST_RANDOM").is_some() {
         TestRunner::new(config)
     } else {

@@ -35,7 +35,7 @@ impl<'de> Deserialize<'de> for ScenarioName {
 }
 
 /// `"impulse"` (layout A, the default: every joint an impulse joint) or `"multibody"` (layout
-/// C), case-insensitive (`crates/ahpf-sim/SPEED.md` compares them).
+/// C), case-insensitive (`docs/performance.md` compares them).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct LayoutName(pub PlantLayout);
 

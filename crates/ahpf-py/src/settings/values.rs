@@ -8,7 +8,7 @@ use std::fmt;
 use serde::de::{self, Deserializer, SeqAccess, Unexpected, Visitor};
 use serde::{Deserialize, Serialize};
 
-/// A real number: a Python int or float, not a bool. NaN and ±∞ pass (the constructors that
+/// A real number: a Python int or float, not a bool. NaN and ±∞ are accepted (the constructors that
 /// use the value validate it).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 #[serde(transparent)]

@@ -1,7 +1,7 @@
 //! [`LiveSink`]: serves a run's channels (the same topics, schemas and messages as the MCAP
 //! file) over the Foxglove WebSocket protocol while the run goes, with the foxglove crate's
 //! server. Open it in Foxglove: "Open connection" → "Foxglove WebSocket" →
-//! `ws://127.0.0.1:8765` (see `crates/ahpf-sim/BOUNDARY.md`).
+//! `ws://127.0.0.1:8765` (see `docs/traces.md`).
 
 use std::net::SocketAddr;
 use std::sync::Arc;

@@ -1,4 +1,4 @@
-//! Monte-Carlo sweep (issue 12): plants and sensor conditions drawn from stated ranges, each
+//! Monte-Carlo sweep (`docs/validation.md#monte-carlo-sweep`): plants and sensor conditions drawn from stated ranges, each
 //! run with the chosen law (AHPF and CHPF) in every scenario, judged against the bars
 //! ([`crate::bars`]) and the simulator's ground truth.
 //!
@@ -54,7 +54,8 @@ const fn range(min: f64, max: f64) -> Range {
     Range { min, max }
 }
 
-/// The ranges a sweep draws from. [`Default`]: issue 12's.
+/// The ranges a sweep draws from. [`Default`]: the ranges of
+/// `docs/validation.md#monte-carlo-sweep`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Ranges {

@@ -1,10 +1,10 @@
 //! The physics plant: two 3R planar arms in the vertical plane holding one rigid tool whose tip
-//! touches a known environment through a penalty contact (`ahpf-planar.md` §1), simulated with
+//! touches a known environment through a penalty contact (`docs/system.md#parameters`), simulated with
 //! rapier2d-f64.
 //!
 //! # Layouts
-//! [`PlantConfig::layout`] selects how the chain is built (`simulator-rapier.md`, "Joint
-//! layouts"). Layout B (free object, two impulse grasps on multibody links) silently ignores
+//! [`PlantConfig::layout`] selects how the chain is built (`docs/simulator.md#joint-layouts`
+//! ). Layout B (free object, two impulse grasps on multibody links) silently ignores
 //! the object's angular inertia in rapier 0.36.1 and is not offered.
 //!
 //! [`PlantLayout::ImpulseJoints`] (`impulse.rs`), the default, is layout A: every body a plain
@@ -13,7 +13,7 @@
 //! them into the grasp wrenches (both arms), and reads joint angles and rates from relative
 //! body angles and angular velocities. It is the default because it is the cheaper of the two
 //! at equal accuracy: at 1 substep × 24 iterations it keeps every plant bar for 0.69× the
-//! instructions of layout C at 2 × 8 (`SPEED.md`).
+//! instructions of layout C at 2 × 8 (`docs/performance.md`).
 //!
 //! [`PlantLayout::MultibodyLoop`] (`multibody.rs`) is layout C: arm 1 and the object form one
 //! reduced-coordinate multibody (fixed root at the base, three revolute links, the object

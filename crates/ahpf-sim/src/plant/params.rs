@@ -1,4 +1,4 @@
-//! The plant's physical parameters (`ahpf-planar.md` §1, the values Appendix D left open) and
+//! The plant's physical parameters (`docs/system.md#parameters`, the values Appendix D left open) and
 //! its configuration: environment, control period, rapier's substeps and solver iterations
 //! with the accuracy and cost of each setting.
 
@@ -6,7 +6,7 @@ use ahpf_core::surface::Surface;
 
 use super::SimError;
 
-/// Every physical quantity of `ahpf-planar.md` §1 (SI units, world frame, gravity along −y).
+/// Every physical quantity of `docs/system.md#parameters` (SI units, world frame, gravity along −y).
 /// Both arms are identical.
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct SystemParams {
@@ -93,7 +93,7 @@ impl SystemParams {
         [p[0], p[1], phi[2]]
     }
 
-    /// Arm Jacobian `J_i` (3×3, row-major), `ẋ_e = J_i q̇_i`, `ahpf-planar.md` §2.
+    /// Arm Jacobian `J_i` (3×3, row-major), `ẋ_e = J_i q̇_i`, `docs/system.md#geometry`.
     pub fn arm_jacobian(&self, arm: usize, q: &[f64; 3]) -> [[f64; 3]; 3] {
         let phi = self.link_angles(arm, q);
         let l = self.link_lengths_m;
@@ -182,7 +182,7 @@ pub const DEFAULT_SUBSTEPS: usize = 1;
 /// [`PlantConfig::solver_iterations`]).
 pub const DEFAULT_SOLVER_ITERATIONS: usize = 24;
 
-/// How the closed chain is built from rapier joints (`simulator-rapier.md`, "Joint layouts").
+/// How the closed chain is built from rapier joints (`docs/simulator.md#joint-layouts`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum PlantLayout {
@@ -195,7 +195,7 @@ pub enum PlantLayout {
     /// joints' Gram–Schmidt-orthogonalised multipliers by redoing rapier's orthogonalisation
     /// (`plant/impulse.rs`). The default: at its default resolution, 1 × 24, it keeps every
     /// plant bar with 0.69× the instructions of layout C at 2 × 8, and its closed-loop
-    /// figures converge faster in the substep length (`SPEED.md`).
+    /// figures converge faster in the substep length (`docs/performance.md`).
     #[default]
     #[cfg_attr(feature = "cli", value(name = "impulse", alias = "a"))]
     ImpulseJoints,
@@ -211,7 +211,7 @@ impl PlantLayout {
     }
 
     /// The layout's default resolution, `(substeps, solver_iterations)`: the cheapest setting
-    /// that keeps every plant bar in this layout with margin (`SPEED.md`): layout C 2 × 8
+    /// that keeps every plant bar in this layout with margin (`docs/performance.md`): layout C 2 × 8
     /// (the default law's S1 tip bar needs the second substep), layout A 1 × 24 (a static
     /// hold's wrenches need the iterations: 1.4e-2 / 1.4e-3 / 6.1e-4 N off at 8 / 16 / 24,
     /// against `tests/plant_static.rs`'s 1e-3 N).
@@ -245,8 +245,8 @@ pub struct PlantConfig {
     /// default is 2). The integrator is first order in the substep length
     /// `h = dt_s/substeps`. Measured against the independent closed-chain reference plant
     /// (`tests/reference_plant.rs`, 2 s of joint-PD motion in contact with the flat and the
-    /// disc surface and fast in free space, worst of the three; tables in `SPEED.md`), against
-    /// the bars 1e-3 rad and 0.1 RMS (issue 3):
+    /// disc surface and fast in free space, worst of the three; tables in `docs/performance.md`), against
+    /// the bars 1e-3 rad and 0.1 RMS:
     /// * layout A at 24 iterations: joints within 5.3e-4 rad, wrist wrenches within 0.060 RMS
     ///   at 1 substep (at 8 iterations: 5.3e-4 / 2.7e-4 / 1.3e-4 rad and 0.062 / 0.030 /
     ///   0.015 RMS at 1 / 2 / 4 substeps), 113k instructions per control period, controller
@@ -255,9 +255,8 @@ pub struct PlantConfig {
     ///   0.015 / 0.0076 RMS at 1 / 2 / 4 / 8 substeps, for 93k / 164k / 303k / 586k.
     ///
     /// Every setting keeps those bars, but a closed-loop figure at the 10 µm level converges
-    /// more slowly: the default law's S1 tip RMS reads 0.022 / 0.0145 / 0.0124 mm at 1 / 2 / 4
-    /// substeps in layout A and 0.053 / 0.028 / 0.017 / 0.0135 / 0.0127 mm at 1 / 2 / 4 / 8 /
-    /// 16 in layout C (measured 2026-12-23; converged about 0.0125 mm). Use 2–4 where wrench
+    /// more slowly: the default law's S1 tip RMS reads 0.0216 / 0.0107 / 0.0053 mm at 1 / 2 / 4
+    /// substeps in layout A and 0.052 / 0.026 mm at 1 / 2 in layout C. Use 2–4 where wrench
     /// accuracy or a converged tip figure matters more than speed.
     pub substeps: usize,
     /// rapier PGS iterations per substep (`num_internal_pgs_iterations`, default

@@ -1,11 +1,11 @@
 //! An independent reference plant for validating the rapier2d-f64 simulator.
 //!
-//! The system is the one of `ahpf-planar.md` §1: two identical 3R arms in the vertical
+//! The system is the one of `docs/system.md#parameters`: two identical 3R arms in the vertical
 //! plane (gravity `g = 9.81` along −y) rigidly welded at their end-effectors to one object,
 //! which may touch a known environment at its tip through a frictionless penalty spring
 //! `K_t = 30000 N/m`.
 //!
-//! Formulation (deliberately independent of `regressors.md` and of any physics engine):
+//! Formulation (deliberately independent of `docs/regressors.md` and of any physics engine):
 //!
 //! * **Coordinates.** `z = (q₁₁, q₁₂, q₁₃, q₂₁, q₂₂, q₂₃, x_o, y_o, θ_o)`: the six joint
 //!   angles plus the object as a free planar rigid body (COM position and angle).
@@ -46,7 +46,7 @@ use std::f64::consts::PI;
 
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
-/// Gravity, m/s², along −y (`ahpf-planar.md` §1).
+/// Gravity, m/s², along −y (`docs/system.md#parameters`).
 pub const G: f64 = 9.81;
 /// Link lengths l₁, l₂, l₃ of each arm, m.
 pub const LINK_LENGTHS: [f64; 3] = [0.400, 0.285, 0.220];
@@ -106,7 +106,7 @@ fn cross(a: [f64; 2], b: [f64; 2]) -> f64 {
 }
 
 // ---------------------------------------------------------------------------------------
-// Environment (ahpf-planar.md §1): penalty contact at the tip.
+// Environment (docs/system.md#parameters): penalty contact at the tip.
 // ---------------------------------------------------------------------------------------
 
 /// The environment the tip may touch.
@@ -938,7 +938,7 @@ pub fn grasp_vectors(weld: &Weld, theta: f64) -> [[f64; 2]; 2] {
 }
 
 /// Minimum-norm wrist wrenches `F_e = J_o (J_oᵀ J_o)⁻¹ w` whose resultant at the COM is
-/// `J_oᵀ F_e = w` (the grasp-matrix relation `F_o = J_oᵀ F_e`, ahpf-planar.md §2).
+/// `J_oᵀ F_e = w` (the grasp-matrix relation `F_o = J_oᵀ F_e`, docs/system.md#geometry).
 pub fn min_norm_wrenches(weld: &Weld, theta: f64, w: [f64; 3]) -> [[f64; 3]; 2] {
     let r = grasp_vectors(weld, theta);
     let mut jo = SMatrix::<f64, 6, 3>::zeros();

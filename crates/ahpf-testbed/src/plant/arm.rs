@@ -8,7 +8,7 @@ use nalgebra::{Matrix3, Vector2, Vector3};
 
 use super::math::{PI, cos, cross2, sin};
 
-/// Arm bases of the paper system (`ahpf-planar.md` §1): `(±(0.505·cos 30° − 0.05), 0) ≈ (±0.387 342 8, 0)` m ([`PAPER_BASE_X_M`]), base angles
+/// Arm bases of the paper system (`docs/system.md#parameters`): `(±(0.505·cos 30° − 0.05), 0) ≈ (±0.387 342 8, 0)` m ([`PAPER_BASE_X_M`]), base angles
 /// `0` and `π`.
 pub const BASES: [([f64; 2], f64); 2] =
     [([PAPER_BASE_X_M, 0.0], 0.0), ([-PAPER_BASE_X_M, 0.0], PI)];

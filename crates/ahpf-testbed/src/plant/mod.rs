@@ -1,11 +1,11 @@
-//! A tiny rigid-body plant of the paper system (`ahpf-planar.md` §1), without rapier and
+//! A tiny rigid-body plant of the paper system (`docs/system.md#parameters`), without rapier and
 //! without `std`, `alloc` or libc: two 3R arms in the vertical plane, welded to one rigid
 //! object, its tip on scenario S2's sloped ceiling through the penalty contact
 //! `λ_t = K_t·max(d, 0)`.
 //!
 //! Its dynamics are its own, not the controller's: each arm is an [`Arm3R`] of uniform rods
 //! (COM at mid-length, inertia `m l²/12` about it) whose joint torques come from a planar
-//! recursive Newton–Euler pass ([`Arm3R::inverse_dynamics`]; Featherstone, *Rigid Body
+//! recursive Newton–Euler recursion ([`Arm3R::inverse_dynamics`]; Featherstone, *Rigid Body
 //! Dynamics Algorithms*, 2008, §5.3, in 2-D). `M(q)` is three unit-acceleration passes,
 //! `h(q, q̇) = C q̇ + g` one pass at `q̈ = 0`, `J̇ q̇` the end-effector acceleration of that pass,
 //! `J` the geometric Jacobian. Nothing here uses `ahpf-core`'s regressors, kinematics or

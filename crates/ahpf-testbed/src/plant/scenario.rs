@@ -1,4 +1,4 @@
-//! Scenario S2 as the testbed runs it (`ahpf-planar.md` §5): the constants, the sloped
+//! Scenario S2 as the testbed runs it (`docs/system.md#scenarios`): the constants, the sloped
 //! ceiling and the reference.
 
 use ahpf_core::config::paper_system as ps;
@@ -31,7 +31,7 @@ pub fn s2_surface() -> Surface<f64> {
     }
 }
 
-/// The S2 reference (`ahpf-planar.md` §5) at `t` s: the path lies on the surface and starts at
+/// The S2 reference (`docs/system.md#scenarios`) at `t` s: the path lies on the surface and starts at
 /// `(0, y₀ + 0.03)`; `θ_td = −t/60`; `λ_td = 15 N`, `λ_Id = 20 N`. No blend is needed since the
 /// plant starts on the path (see [`Plant::s2_in_contact`]).
 pub fn s2_reference(t: f64) -> Reference<f64> {

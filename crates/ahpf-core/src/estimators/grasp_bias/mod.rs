@@ -1,5 +1,5 @@
 //! The F/T bias along the grasp line, identified from the arms' joint torques (beyond the
-//! paper; issue 12).
+//! paper; `docs/law.md#estimators`).
 //!
 //! A pair of force biases `(+b, −b)` along the grasp line `p₁ − p₂` is a squeeze to every
 //! object equation: the wrist-wrench identification ([`super::rls`]) cannot see it, and the
@@ -8,7 +8,7 @@
 //!
 //! `τ_i − Ĵ_iᵀ F_meas,i = Y_d,i(q, q̇, q̇, q̈) θ_d,i − Ĵ_iᵀ b_i − Ĵ_iᵀ n_i`,
 //!
-//! linear in the arm's dynamic parameters `θ_d,i` (9, `regressors.md` §1) and its F/T bias
+//! linear in the arm's dynamic parameters `θ_d,i` (9, `docs/regressors.md#dynamics`) and its F/T bias
 //! `b_i = (b_x, b_y, τ_b)` (world axes, or the wrist frame turned by the encoder heading),
 //! with the F/T noise `n_i` as its error. The vertical bias is a point mass at the wrist
 //! (a change of the gravity parameters) and stays at its prior; the grasp-line component is

@@ -1,5 +1,5 @@
 //! Wrist-wrench identification of the object's mass, COM and inertia, and of the wrist F/T
-//! biases (beyond the paper; `ahpf-planar.md` §4, `crates/ahpf-core/RLS.md`).
+//! biases (beyond the paper; `docs/law.md#estimators`, `crates/ahpf-core/RLS.md`).
 //!
 //! # Model
 //!
