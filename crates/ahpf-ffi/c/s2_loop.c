@@ -283,7 +283,12 @@ static int run(uint32_t law, int use_f32, const char *name) {
   return mismatches == 0 ? 0 : 1;
 }
 
-#ifndef S2_RUNS
+#if defined(S2_MCU_F64)
+/* On a Cortex-M: the law firmware/ and mcu/ run, one scalar per build. */
+#define S2_RUNS X(AHPF_TESTBED_LAW_PAPER_TUNED, 0, "C loop [f64]")
+#elif defined(S2_MCU_F32)
+#define S2_RUNS X(AHPF_TESTBED_LAW_PAPER_TUNED, 1, "C loop [f32]")
+#else
 /* Every law with both scalars. */
 #define S2_RUNS \
   X(AHPF_TESTBED_LAW_PAPER_TUNED, 0, "paper+tuned AHPF f64") \

@@ -78,6 +78,22 @@
 // `sizeof(AhpfF32Diagnostics)`.
 #define AHPF_F32_DIAGNOSTICS_SIZE 160
 
+// Bytes of storage for a plant.
+#define AHPF_TESTBED_PLANT_SIZE 4096
+
+// Bytes of storage for a reference loop.
+#define AHPF_TESTBED_REFERENCE_SIZE 20480
+
+// The laws the reference loop can run: the testbed's (`ConfigBuilder::paper(Ahpf)` with
+// `Gains::tuned()`, what `firmware/` and `mcu/` run), and the default law for each scheme.
+#define AHPF_TESTBED_LAW_PAPER_TUNED 0
+
+// `ConfigBuilder::preset(FullWrench, Ahpf)`.
+#define AHPF_TESTBED_LAW_FULL_WRENCH_AHPF 1
+
+// `ConfigBuilder::preset(FullWrench, Chpf)`.
+#define AHPF_TESTBED_LAW_FULL_WRENCH_CHPF 2
+
 // `AhpfDiagnostics::at_bound` bit: `θ̂_k` at a projection bound.
 #define AHPF_AT_BOUND_THETA_K (1 << 0)
 
@@ -318,6 +334,12 @@ typedef struct AhpfF32State AhpfF32State;
 
 // An initialised `f64` state in caller storage (opaque; from `ahpf_state_init`).
 typedef struct AhpfState AhpfState;
+
+// A testbed plant in caller storage (opaque).
+typedef struct AhpfTestbedPlant AhpfTestbedPlant;
+
+// A reference loop in caller storage (opaque).
+typedef struct AhpfTestbedReference AhpfTestbedReference;
 
 // The result of every call: `code` and, on failure, where the bad input was.
 typedef struct AhpfStatus {
@@ -883,6 +905,60 @@ struct AhpfStatus ahpf_f32_step(const struct AhpfF32Controller *ctrl,
                                 float dt,
                                 AhpfF32Command *cmd,
                                 AhpfF32Diagnostics *diag);
+
+// The personality routine of unwinding, which the precompiled `core` of hosted targets
+// (built with unwinding) refers to from its unwind tables even with `panic = "abort"`.
+// Nothing calls it: this library never unwinds. (Bare-metal builds compile `core` with
+// `panic = "abort"` and need none.)
+void rust_eh_personality(void);
+
+// Writes the S2 plant (at rest, the tip in contact) into `storage`.
+//
+// # Safety
+// As `ahpf_controller_init`'s storage and `out`.
+struct AhpfStatus ahpf_testbed_plant_init(void *storage,
+                                          size_t storage_size,
+                                          struct AhpfTestbedPlant **out);
+
+// The plant's measurement now and the S2 reference at the plant's time.
+//
+// # Safety
+// `plant` from `ahpf_testbed_plant_init`; `m`, `r` writable.
+struct AhpfStatus ahpf_testbed_sample(const struct AhpfTestbedPlant *plant,
+                                      AhpfMeasurement *m,
+                                      AhpfReference *r);
+
+// Applies `tau` (N·m, ordered as `q`) for one period of 1 ms; a plant failure comes back
+// as `AHPF_CODE_NON_FINITE_OUTPUT`.
+//
+// # Safety
+// `plant` from `ahpf_testbed_plant_init`; `tau` readable for six doubles.
+struct AhpfStatus ahpf_testbed_apply(struct AhpfTestbedPlant *plant,
+                                     const double *tau);
+
+// The true contact force on the plant's tip, N (NaN for a bad pointer).
+//
+// # Safety
+// `plant` from `ahpf_testbed_plant_init`.
+double ahpf_testbed_contact_force(const struct AhpfTestbedPlant *plant);
+
+// Writes a reference loop of `law` (`AHPF_TESTBED_LAW_*`) with scalar `f32` when
+// `use_f32` is 1, else `f64`, into `storage`.
+//
+// # Safety
+// As `ahpf_controller_init`'s storage and `out`.
+struct AhpfStatus ahpf_testbed_reference_init(void *storage,
+                                              size_t storage_size,
+                                              uint32_t law,
+                                              uint32_t use_f32,
+                                              struct AhpfTestbedReference **out);
+
+// One period of the reference loop; the torque it applied (N·m, as `f64`) into `tau`.
+//
+// # Safety
+// `reference` from `ahpf_testbed_reference_init`; `tau` writable for six doubles.
+struct AhpfStatus ahpf_testbed_reference_step(struct AhpfTestbedReference *reference,
+                                              double *tau);
 
 #ifdef __cplusplus
 }  // extern "C"

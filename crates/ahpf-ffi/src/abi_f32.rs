@@ -94,7 +94,10 @@ pub unsafe extern "C" fn ahpf_f32_state_reset(
 /// # Safety
 /// `state` is NULL or from `ahpf_f32_state_init`; `out` is NULL or writable.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn ahpf_f32_state_steps(state: *const AhpfF32State, out: *mut u64) -> AhpfStatus {
+pub unsafe extern "C" fn ahpf_f32_state_steps(
+    state: *const AhpfF32State,
+    out: *mut u64,
+) -> AhpfStatus {
     // SAFETY: forwarded contract (the state is only read).
     status_of(unsafe { api::state_steps::<f32>(state.cast_mut().cast(), out) })
 }

@@ -8,9 +8,7 @@ use core::ffi::c_void;
 use ahpf_core::{Config, ConfigBuilder, Controller, State};
 
 use crate::status::{AhpfArg, AhpfCode, AhpfStatus};
-use crate::storage::{
-    check_buffer, check_ptr, read_in, slot_mut, slot_ref, write_slot,
-};
+use crate::storage::{check_buffer, check_ptr, read_in, slot_mut, slot_ref, write_slot};
 use crate::types::{
     AhpfCommandOf, AhpfConfigSpecOf, AhpfDiagnosticsOf, AhpfGainsOf, AhpfMeasurementOf,
     AhpfReferenceOf, Real, preset_of, scheme_of,
@@ -142,7 +140,10 @@ unsafe fn state_mut<'a, T: Real>(state: *mut c_void) -> Result<&'a mut State<T>,
 ///
 /// # Safety
 /// As for [`controller`] and [`state_mut`]; the two do not overlap.
-pub unsafe fn state_reset<T: Real>(ctrl: *const c_void, state: *mut c_void) -> Result<(), AhpfStatus> {
+pub unsafe fn state_reset<T: Real>(
+    ctrl: *const c_void,
+    state: *mut c_void,
+) -> Result<(), AhpfStatus> {
     // SAFETY: forwarded contract.
     let ctrl = unsafe { controller::<T>(ctrl)? };
     // SAFETY: forwarded contract.

@@ -29,11 +29,11 @@
 )]
 #![warn(missing_docs)]
 
-#[cfg(test)]
+#[cfg(any(test, feature = "std"))]
 extern crate std;
 
-pub mod abi_f64;
 pub mod abi_f32;
+pub mod abi_f64;
 pub mod api;
 pub mod panic;
 pub mod status;

@@ -4,16 +4,16 @@
 //! the handler exists because a `no_std` staticlib must have one. The profiles set
 //! `panic = "abort"`, so no unwinding code is emitted, and the handler executes the target's
 //! undefined-instruction trap: `SIGILL` on a hosted system, a HardFault on a Cortex-M.
-//! The crate's own tests link `std` and its handler instead.
+//! The crate's own tests link `std` and its handler instead (feature `std`).
 
-#[cfg(not(test))]
+#[cfg(not(any(test, feature = "std")))]
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo<'_>) -> ! {
     trap()
 }
 
 /// Executes the target's permanently undefined instruction; never returns.
-#[cfg(not(test))]
+#[cfg(not(any(test, feature = "std")))]
 #[inline(always)]
 fn trap() -> ! {
     #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
@@ -41,6 +41,6 @@ fn trap() -> ! {
 /// (built with unwinding) refers to from its unwind tables even with `panic = "abort"`.
 /// Nothing calls it: this library never unwinds. (Bare-metal builds compile `core` with
 /// `panic = "abort"` and need none.)
-#[cfg(all(not(test), not(target_os = "none")))]
+#[cfg(not(any(test, feature = "std", target_os = "none")))]
 #[unsafe(no_mangle)]
 pub extern "C" fn rust_eh_personality() {}

@@ -240,7 +240,9 @@ impl From<StepError> for AhpfStatus {
                 value: distance_m,
                 ..measured(C::TipInconsistent, AhpfInput::TipPose, -1)
             },
-            StepError::WrenchTooLarge(a) => measured(C::WrenchTooLarge, AhpfInput::WristWrench, arm(a)),
+            StepError::WrenchTooLarge(a) => {
+                measured(C::WrenchTooLarge, AhpfInput::WristWrench, arm(a))
+            }
             StepError::SurfaceUndefined => {
                 AhpfStatus::new(C::SurfaceUndefined, A::Reference).at(AhpfInput::Surface, -1)
             }
@@ -311,7 +313,10 @@ const CODE_NAMES: [(AhpfCode, &CStr); 22] = [
     (AhpfCode::InvalidEnum, c"AHPF_CODE_INVALID_ENUM"),
     (AhpfCode::InvalidFlag, c"AHPF_CODE_INVALID_FLAG"),
     (AhpfCode::ConfigNonFinite, c"AHPF_CODE_CONFIG_NON_FINITE"),
-    (AhpfCode::ConfigNotPositive, c"AHPF_CODE_CONFIG_NOT_POSITIVE"),
+    (
+        AhpfCode::ConfigNotPositive,
+        c"AHPF_CODE_CONFIG_NOT_POSITIVE",
+    ),
     (AhpfCode::ConfigNegative, c"AHPF_CODE_CONFIG_NEGATIVE"),
     (AhpfCode::ConfigBounds, c"AHPF_CODE_CONFIG_BOUNDS"),
     (AhpfCode::ConfigOutOfRange, c"AHPF_CODE_CONFIG_OUT_OF_RANGE"),
@@ -323,7 +328,10 @@ const CODE_NAMES: [(AhpfCode, &CStr); 22] = [
     (AhpfCode::WrenchTooLarge, c"AHPF_CODE_WRENCH_TOO_LARGE"),
     (AhpfCode::RateTooLarge, c"AHPF_CODE_RATE_TOO_LARGE"),
     (AhpfCode::SurfaceUndefined, c"AHPF_CODE_SURFACE_UNDEFINED"),
-    (AhpfCode::PseudoinverseFailed, c"AHPF_CODE_PSEUDOINVERSE_FAILED"),
+    (
+        AhpfCode::PseudoinverseFailed,
+        c"AHPF_CODE_PSEUDOINVERSE_FAILED",
+    ),
     (AhpfCode::NonFiniteOutput, c"AHPF_CODE_NON_FINITE_OUTPUT"),
 ];
 

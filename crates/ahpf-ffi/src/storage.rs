@@ -130,7 +130,10 @@ const _: () = assert!(fits::<Controller<f32>>(
     AHPF_F32_CONTROLLER_SIZE,
     AHPF_F32_CONTROLLER_ALIGN
 ));
-const _: () = assert!(fits::<State<f32>>(AHPF_F32_STATE_SIZE, AHPF_F32_STATE_ALIGN));
+const _: () = assert!(fits::<State<f32>>(
+    AHPF_F32_STATE_SIZE,
+    AHPF_F32_STATE_ALIGN
+));
 const _: () = assert!(size_of::<AhpfControllerStorage>() == AHPF_CONTROLLER_SIZE);
 const _: () = assert!(size_of::<AhpfStateStorage>() == AHPF_STATE_SIZE);
 const _: () = assert!(size_of::<AhpfF32ControllerStorage>() == AHPF_F32_CONTROLLER_SIZE);
@@ -239,3 +242,13 @@ pub unsafe fn slot_mut<'a, V>(
 }
 
 const _: () = assert!(size_of::<AhpfStatus>() == 32);
+
+/// The value of an initialised slot, for the tests' comparisons.
+///
+/// # Safety
+/// `p` is from a successful `*_init` for `V` and not written during `'a`.
+#[cfg(test)]
+pub(crate) unsafe fn slot_value<'a, V>(p: *const c_void) -> &'a V {
+    // SAFETY: the caller's contract.
+    unsafe { &(*p.cast::<Slot<V>>()).value }
+}

@@ -190,8 +190,12 @@ fn config<T: Real>(law: u32) -> Result<ahpf_core::Config<T>, AhpfStatus> {
         AHPF_TESTBED_LAW_PAPER_TUNED => {
             ConfigBuilder::<T>::paper(Scheme::Ahpf).gains(Gains::tuned())
         }
-        AHPF_TESTBED_LAW_FULL_WRENCH_AHPF => ConfigBuilder::preset(Preset::FullWrench, Scheme::Ahpf),
-        AHPF_TESTBED_LAW_FULL_WRENCH_CHPF => ConfigBuilder::preset(Preset::FullWrench, Scheme::Chpf),
+        AHPF_TESTBED_LAW_FULL_WRENCH_AHPF => {
+            ConfigBuilder::preset(Preset::FullWrench, Scheme::Ahpf)
+        }
+        AHPF_TESTBED_LAW_FULL_WRENCH_CHPF => {
+            ConfigBuilder::preset(Preset::FullWrench, Scheme::Chpf)
+        }
         _ => return Err(AhpfStatus::new(AhpfCode::InvalidEnum, AhpfArg::Spec).field(c"law")),
     };
     Ok(b.build()?)
