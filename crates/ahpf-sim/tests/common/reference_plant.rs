@@ -239,7 +239,7 @@ pub fn arm_jacobian(arm: usize, q: &[f64; 3]) -> Matrix3<f64> {
 /// the wrench `f_end = (f_x, f_y, n_z)` (world axes, at the end-effector point) on the next
 /// body (the object).
 ///
-/// Forward pass (base fixed, gravity as a fictitious upward base acceleration
+/// Forward recursion (base fixed, gravity as a fictitious upward base acceleration
 /// `a_p1 = (0, g)`): `ω_j = Σ q̇`, `α_j = Σ q̈`,
 /// `a_cj = a_pj + α_j k×r_cj − ω_j² r_cj`, `a_p(j+1) = a_pj + α_j k×r_ej − ω_j² r_ej`,
 /// with `r_ej = l_j e_j` the link vector and `r_cj = r_ej/2` the joint→COM vector.
