@@ -118,7 +118,7 @@ pub const fn slot_layout<X>() -> (usize, usize) {
 
 const fn fits<X>(size: usize, align: usize) -> bool {
     let (s, a) = slot_layout::<X>();
-    s <= size && a <= align && size % 8 == 0 && align.is_power_of_two()
+    s <= size && a <= align && size.is_multiple_of(8) && align.is_power_of_two()
 }
 
 const _: () = assert!(fits::<Controller<f64>>(

@@ -180,6 +180,8 @@ struct Loop<T: Real> {
     plant: Plant,
 }
 
+// In caller storage sized for the larger variant: nothing to gain from boxing the other.
+#[allow(clippy::large_enum_variant)]
 enum ReferenceLoop {
     F64(Loop<f64>),
     F32(Loop<f32>),

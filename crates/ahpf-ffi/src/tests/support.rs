@@ -112,7 +112,11 @@ fn pair(v: &[nalgebra::Vector3<f64>; 2]) -> [f64; 6] {
 
 /// The plant's measurement in the ABI's type.
 pub fn measurement(p: &Plant) -> AhpfMeasurement {
-    let m = p.measurement();
+    measurement_abi(&p.measurement())
+}
+
+/// A measurement in the ABI's type.
+pub fn measurement_abi(m: &ahpf_core::Measurement<f64>) -> AhpfMeasurement {
     AhpfMeasurement {
         q: m.q.into(),
         qd: m.qd.into(),
@@ -127,7 +131,11 @@ pub fn measurement(p: &Plant) -> AhpfMeasurement {
 
 /// The S2 reference at the plant's time in the ABI's type.
 pub fn reference(p: &Plant) -> AhpfReference {
-    let r = s2_reference(p.time_s());
+    reference_abi(&s2_reference(p.time_s()))
+}
+
+/// A reference on a flat surface in the ABI's type.
+pub fn reference_abi(r: &ahpf_core::Reference<f64>) -> AhpfReference {
     let surface = match r.surface {
         ahpf_core::Surface::Flat { point, normal } => AhpfSurface {
             kind: 1,
