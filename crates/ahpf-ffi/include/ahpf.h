@@ -359,177 +359,6 @@ typedef struct AhpfStatus {
 
 // The gains of the law (paper §5 in each field's doc), as `ahpf_config_default` fills them
 // from a preset; edit any before `ahpf_controller_init`.
-typedef struct AhpfGainsF64 {
-  // `K_p` (scalar × I₆), N·m·s/rad (paper: 20).
-  double k_p;
-  // `α`, 1/s (paper: 20).
-  double alpha;
-  // `γ`, 1/s: integral weight of the internal-force error (paper: 15).
-  double gamma;
-  // `γ` of the contact-force error, 1/s (paper: 15).
-  double gamma_t;
-  // `K` (scalar × I₃), N·s/m (paper: 30).
-  double k;
-  // `β`, m/(N·s²): contact-force integral into the reference velocity (paper: 0.001).
-  double beta;
-  // `κ`, m/(N·s²): internal-force integral into `q̇_r` (paper: 0.0001).
-  double kappa;
-  // `L_k`, kinematic adaptation (paper: 0.2).
-  double l_k;
-  // `L_d`, arm dynamics adaptation (paper: 3).
-  double l_d;
-  // `L_ft`, contact-force regressor adaptation (paper: 0.5).
-  double l_ft;
-  // `L_fI`, internal-force regressor adaptation (paper: 1.2).
-  double l_fi;
-  // `L_Jod`, object dynamics adaptation (paper: 10).
-  double l_jod;
-  // Leakage of every adaptive estimate towards its initial value, 1/s (paper: 0).
-  double sigma;
-  // Leakage of `θ̂_Jod` towards the identified payload, 1/s (paper: 0; full-wrench: 1).
-  double sigma_jod;
-  // Leakage of `θ̂_d` towards the joint-torque fit, 1/s (paper: 0; full-wrench: 1).
-  double sigma_d;
-  // Damped pseudoinverse `λ_max` (paper: 0.1).
-  double damping_lambda_max;
-  // Damped pseudoinverse singular region `ε` (paper: 0.05).
-  double damping_epsilon;
-  // COM estimator correction gain `φ`, 1/s (paper: 1000).
-  double com_phi;
-  // COM estimator leakage `ν`, 1/s (paper: 5).
-  double com_nu;
-} AhpfGainsF64;
-
-// A configuration: a preset's law and options for a scheme, with its gains.
-typedef struct AhpfConfigSpecF64 {
-  // An `AhpfPreset` value.
-  uint32_t preset;
-  // An `AhpfScheme` value.
-  uint32_t scheme;
-  // The gains (the preset's, from `ahpf_config_default`, possibly edited).
-  struct AhpfGainsF64 gains;
-} AhpfConfigSpecF64;
-
-// The `f64` configuration.
-typedef struct AhpfConfigSpecF64 AhpfConfigSpec;
-
-// One sample of every sensor the controller reads.
-typedef struct AhpfMeasurementF64 {
-  // Joint angles from the encoders, rad: arm 1 joints 1–3, then arm 2 joints 1–3.
-  double q[6];
-  // Joint rates, rad/s, ordered as `q`.
-  double qd[6];
-  // Vision poses of the end-effectors (grasp points), world frame (gravity along −y):
-  // arm 1 `(x m, y m, θ rad)`, then arm 2.
-  double x_e[6];
-  // Vision twists of the end-effectors: arm 1 `(ẋ m/s, ẏ m/s, θ̇ rad/s)`, then arm 2.
-  double xd_e[6];
-  // Vision pose of the tool tip `(x m, y m, θ rad)`.
-  double x_t[3];
-  // Vision twist of the tool tip `(ẋ m/s, ẏ m/s, θ̇ rad/s)`.
-  double xd_t[3];
-  // Wrist F/T sensors: the wrench each end-effector exerts on the object, world axes at
-  // the grasp point: arm 1 `(f_x N, f_y N, τ_z N·m)`, then arm 2.
-  double f_e[6];
-  // 1 when the vision values are a new camera frame this period, 0 when the camera
-  // repeated its last one (the vision filter then only predicts).
-  uint8_t vision_fresh;
-} AhpfMeasurementF64;
-
-// The `f64` measurement.
-typedef struct AhpfMeasurementF64 AhpfMeasurement;
-
-// The constraint surface of a reference.
-typedef struct AhpfSurfaceF64 {
-  // An `AhpfSurfaceKind` value.
-  uint32_t kind;
-  // Flat: any point of the boundary line, m; disc: its centre, m.
-  double point[2];
-  // Flat: the unit normal pointing out of the environment (unused for a disc).
-  double normal[2];
-  // Disc: its radius, m (unused for a flat surface).
-  double radius;
-} AhpfSurfaceF64;
-
-// The task for one control period.
-typedef struct AhpfReferenceF64 {
-  // Desired tip pose `(x m, y m, θ rad)`.
-  double x_td[3];
-  // Desired tip twist `(m/s, m/s, rad/s)`.
-  double xd_td[3];
-  // Desired tip acceleration `(m/s², m/s², rad/s²)`.
-  double xdd_td[3];
-  // Desired squeeze (internal) force, N (typical 20).
-  double lambda_id;
-  // Desired contact force, N (typical 15; ignored in free space).
-  double lambda_td;
-  // The constraint surface the tip works on.
-  struct AhpfSurfaceF64 surface;
-} AhpfReferenceF64;
-
-// The `f64` reference.
-typedef struct AhpfReferenceF64 AhpfReference;
-
-// What one successful step returns to apply.
-typedef struct AhpfCommandF64 {
-  // Joint torques after saturation, N·m, ordered as `q`.
-  double tau[6];
-  // Per joint: whether the torque limit clipped it.
-  bool saturated[6];
-} AhpfCommandF64;
-
-// The `f64` command.
-typedef struct AhpfCommandF64 AhpfCommand;
-
-// The signals of one successful step, for logging.
-typedef struct AhpfDiagnosticsF64 {
-  // COM estimate of eq. 19, world `(x, y)`, m.
-  double com_eq19[2];
-  // COM identified by the wrist-wrench RLS, world, m.
-  double com_rls[2];
-  // The object model's reference point as used, world, m.
-  double com_used[2];
-  // Object mass identified by the RLS, kg.
-  double mass_rls_kg;
-  // Object inertia about its COM identified by the RLS, kg·m².
-  double inertia_rls_kgm2;
-  // Mass used by the contact estimator, kg.
-  double mass_contact_kg;
-  // Estimated contact force (signed), N; 0 in free space.
-  double lambda_t_hat;
-  // Measured squeeze force, N.
-  double lambda_i;
-  // Measured internal-wrench components (squeeze N, moment N, shear N).
-  double lambda_i_vec[3];
-  // Vision penetration of the tip into the surface, m (negative outside; 0 in free space).
-  double penetration_m;
-  // Integral of the contact-force error, N·s.
-  double dl_ft;
-  // Integral of the squeeze-force error, N·s.
-  double dl_fi;
-  // The internal-force integrals, one per controlled direction, N·s.
-  double dl_fi_vec[3];
-  // Sliding variable `s` as used, rad/s, ordered as `q`.
-  double s[6];
-  // Reference joint rates `q̇_r`, rad/s, ordered as `q`.
-  double qd_r[6];
-  // Tip velocity estimate `(m/s, m/s, rad/s)`.
-  double xd_t_hat[3];
-  // `R_t J_tᵀ` as used (zero in free space).
-  double rt_jt[3];
-  // Which estimates the projection held at a bound (`AHPF_AT_BOUND_*` bits).
-  uint32_t at_bound;
-  // Whether the contact detector considered the tip in contact.
-  bool in_contact;
-  // Whether the contact-force terms acted this step.
-  bool force_terms_active;
-} AhpfDiagnosticsF64;
-
-// The `f64` diagnostics.
-typedef struct AhpfDiagnosticsF64 AhpfDiagnostics;
-
-// The gains of the law (paper §5 in each field's doc), as `ahpf_config_default` fills them
-// from a preset; edit any before `ahpf_controller_init`.
 typedef struct AhpfGainsF32 {
   // `K_p` (scalar × I₆), N·m·s/rad (paper: 20).
   float k_p;
@@ -699,6 +528,177 @@ typedef struct AhpfDiagnosticsF32 {
 // The `f32` diagnostics.
 typedef struct AhpfDiagnosticsF32 AhpfF32Diagnostics;
 
+// The gains of the law (paper §5 in each field's doc), as `ahpf_config_default` fills them
+// from a preset; edit any before `ahpf_controller_init`.
+typedef struct AhpfGainsF64 {
+  // `K_p` (scalar × I₆), N·m·s/rad (paper: 20).
+  double k_p;
+  // `α`, 1/s (paper: 20).
+  double alpha;
+  // `γ`, 1/s: integral weight of the internal-force error (paper: 15).
+  double gamma;
+  // `γ` of the contact-force error, 1/s (paper: 15).
+  double gamma_t;
+  // `K` (scalar × I₃), N·s/m (paper: 30).
+  double k;
+  // `β`, m/(N·s²): contact-force integral into the reference velocity (paper: 0.001).
+  double beta;
+  // `κ`, m/(N·s²): internal-force integral into `q̇_r` (paper: 0.0001).
+  double kappa;
+  // `L_k`, kinematic adaptation (paper: 0.2).
+  double l_k;
+  // `L_d`, arm dynamics adaptation (paper: 3).
+  double l_d;
+  // `L_ft`, contact-force regressor adaptation (paper: 0.5).
+  double l_ft;
+  // `L_fI`, internal-force regressor adaptation (paper: 1.2).
+  double l_fi;
+  // `L_Jod`, object dynamics adaptation (paper: 10).
+  double l_jod;
+  // Leakage of every adaptive estimate towards its initial value, 1/s (paper: 0).
+  double sigma;
+  // Leakage of `θ̂_Jod` towards the identified payload, 1/s (paper: 0; full-wrench: 1).
+  double sigma_jod;
+  // Leakage of `θ̂_d` towards the joint-torque fit, 1/s (paper: 0; full-wrench: 1).
+  double sigma_d;
+  // Damped pseudoinverse `λ_max` (paper: 0.1).
+  double damping_lambda_max;
+  // Damped pseudoinverse singular region `ε` (paper: 0.05).
+  double damping_epsilon;
+  // COM estimator correction gain `φ`, 1/s (paper: 1000).
+  double com_phi;
+  // COM estimator leakage `ν`, 1/s (paper: 5).
+  double com_nu;
+} AhpfGainsF64;
+
+// A configuration: a preset's law and options for a scheme, with its gains.
+typedef struct AhpfConfigSpecF64 {
+  // An `AhpfPreset` value.
+  uint32_t preset;
+  // An `AhpfScheme` value.
+  uint32_t scheme;
+  // The gains (the preset's, from `ahpf_config_default`, possibly edited).
+  struct AhpfGainsF64 gains;
+} AhpfConfigSpecF64;
+
+// The `f64` configuration.
+typedef struct AhpfConfigSpecF64 AhpfConfigSpec;
+
+// One sample of every sensor the controller reads.
+typedef struct AhpfMeasurementF64 {
+  // Joint angles from the encoders, rad: arm 1 joints 1–3, then arm 2 joints 1–3.
+  double q[6];
+  // Joint rates, rad/s, ordered as `q`.
+  double qd[6];
+  // Vision poses of the end-effectors (grasp points), world frame (gravity along −y):
+  // arm 1 `(x m, y m, θ rad)`, then arm 2.
+  double x_e[6];
+  // Vision twists of the end-effectors: arm 1 `(ẋ m/s, ẏ m/s, θ̇ rad/s)`, then arm 2.
+  double xd_e[6];
+  // Vision pose of the tool tip `(x m, y m, θ rad)`.
+  double x_t[3];
+  // Vision twist of the tool tip `(ẋ m/s, ẏ m/s, θ̇ rad/s)`.
+  double xd_t[3];
+  // Wrist F/T sensors: the wrench each end-effector exerts on the object, world axes at
+  // the grasp point: arm 1 `(f_x N, f_y N, τ_z N·m)`, then arm 2.
+  double f_e[6];
+  // 1 when the vision values are a new camera frame this period, 0 when the camera
+  // repeated its last one (the vision filter then only predicts).
+  uint8_t vision_fresh;
+} AhpfMeasurementF64;
+
+// The `f64` measurement.
+typedef struct AhpfMeasurementF64 AhpfMeasurement;
+
+// The constraint surface of a reference.
+typedef struct AhpfSurfaceF64 {
+  // An `AhpfSurfaceKind` value.
+  uint32_t kind;
+  // Flat: any point of the boundary line, m; disc: its centre, m.
+  double point[2];
+  // Flat: the unit normal pointing out of the environment (unused for a disc).
+  double normal[2];
+  // Disc: its radius, m (unused for a flat surface).
+  double radius;
+} AhpfSurfaceF64;
+
+// The task for one control period.
+typedef struct AhpfReferenceF64 {
+  // Desired tip pose `(x m, y m, θ rad)`.
+  double x_td[3];
+  // Desired tip twist `(m/s, m/s, rad/s)`.
+  double xd_td[3];
+  // Desired tip acceleration `(m/s², m/s², rad/s²)`.
+  double xdd_td[3];
+  // Desired squeeze (internal) force, N (typical 20).
+  double lambda_id;
+  // Desired contact force, N (typical 15; ignored in free space).
+  double lambda_td;
+  // The constraint surface the tip works on.
+  struct AhpfSurfaceF64 surface;
+} AhpfReferenceF64;
+
+// The `f64` reference.
+typedef struct AhpfReferenceF64 AhpfReference;
+
+// What one successful step returns to apply.
+typedef struct AhpfCommandF64 {
+  // Joint torques after saturation, N·m, ordered as `q`.
+  double tau[6];
+  // Per joint: whether the torque limit clipped it.
+  bool saturated[6];
+} AhpfCommandF64;
+
+// The `f64` command.
+typedef struct AhpfCommandF64 AhpfCommand;
+
+// The signals of one successful step, for logging.
+typedef struct AhpfDiagnosticsF64 {
+  // COM estimate of eq. 19, world `(x, y)`, m.
+  double com_eq19[2];
+  // COM identified by the wrist-wrench RLS, world, m.
+  double com_rls[2];
+  // The object model's reference point as used, world, m.
+  double com_used[2];
+  // Object mass identified by the RLS, kg.
+  double mass_rls_kg;
+  // Object inertia about its COM identified by the RLS, kg·m².
+  double inertia_rls_kgm2;
+  // Mass used by the contact estimator, kg.
+  double mass_contact_kg;
+  // Estimated contact force (signed), N; 0 in free space.
+  double lambda_t_hat;
+  // Measured squeeze force, N.
+  double lambda_i;
+  // Measured internal-wrench components (squeeze N, moment N, shear N).
+  double lambda_i_vec[3];
+  // Vision penetration of the tip into the surface, m (negative outside; 0 in free space).
+  double penetration_m;
+  // Integral of the contact-force error, N·s.
+  double dl_ft;
+  // Integral of the squeeze-force error, N·s.
+  double dl_fi;
+  // The internal-force integrals, one per controlled direction, N·s.
+  double dl_fi_vec[3];
+  // Sliding variable `s` as used, rad/s, ordered as `q`.
+  double s[6];
+  // Reference joint rates `q̇_r`, rad/s, ordered as `q`.
+  double qd_r[6];
+  // Tip velocity estimate `(m/s, m/s, rad/s)`.
+  double xd_t_hat[3];
+  // `R_t J_tᵀ` as used (zero in free space).
+  double rt_jt[3];
+  // Which estimates the projection held at a bound (`AHPF_AT_BOUND_*` bits).
+  uint32_t at_bound;
+  // Whether the contact detector considered the tip in contact.
+  bool in_contact;
+  // Whether the contact-force terms acted this step.
+  bool force_terms_active;
+} AhpfDiagnosticsF64;
+
+// The `f64` diagnostics.
+typedef struct AhpfDiagnosticsF64 AhpfDiagnostics;
+
 // Storage for one `f64` controller, with the size and alignment it needs.
 typedef struct AhpfControllerStorage {
   // Opaque.
@@ -738,6 +738,84 @@ typedef struct AhpfSurfaceF32 AhpfF32Surface;
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
+
+// Fills `*out` with the configuration of `preset` (an `AhpfPreset`) for `scheme` (an
+// `AhpfScheme`), the preset's gains included; edit the gains, then
+// `ahpf_f32_controller_init`.
+//
+// # Safety
+// `out` is NULL or points at a writable `AhpfF32ConfigSpec`.
+struct AhpfStatus ahpf_f32_config_default(uint32_t preset,
+                                          uint32_t scheme,
+                                          AhpfF32ConfigSpec *out);
+
+// Validates a configuration without building a controller: `AHPF_CODE_OK`, or the code
+// and `field` of the first bad parameter.
+//
+// # Safety
+// `spec` is NULL or points at a readable `AhpfF32ConfigSpec`.
+struct AhpfStatus ahpf_f32_config_validate(const AhpfF32ConfigSpec *spec);
+
+// Validates `spec` and builds its controller in `storage` (at least
+// `AHPF_F32_CONTROLLER_SIZE` bytes aligned to `AHPF_F32_CONTROLLER_ALIGN`, e.g. an
+// `AhpfF32ControllerStorage`); `*out` then points at it (into `storage`). The controller is
+// read-only from then on.
+//
+// # Safety
+// `storage` is NULL or writable for `storage_size` bytes and not in use; `spec` is NULL or
+// readable; `out` is NULL or writable.
+struct AhpfStatus ahpf_f32_controller_init(void *storage,
+                                           size_t storage_size,
+                                           const AhpfF32ConfigSpec *spec,
+                                           struct AhpfF32Controller **out);
+
+// Writes `ctrl`'s initial state in `storage` (at least `AHPF_F32_STATE_SIZE` bytes aligned to
+// `AHPF_F32_STATE_ALIGN`, e.g. an `AhpfF32StateStorage`); `*out` then points at it.
+//
+// # Safety
+// `ctrl` is NULL or from `ahpf_f32_controller_init`; `storage` is NULL or writable for
+// `storage_size` bytes, not in use and not overlapping `ctrl`; `out` is NULL or writable.
+struct AhpfStatus ahpf_f32_state_init(const struct AhpfF32Controller *ctrl,
+                                      void *storage,
+                                      size_t storage_size,
+                                      struct AhpfF32State **out);
+
+// Puts `state` back to `ctrl`'s initial state: every estimate at its initial value, the
+// integrators at zero, no step taken.
+//
+// # Safety
+// `ctrl` is NULL or from `ahpf_f32_controller_init`; `state` is NULL or from `ahpf_f32_state_init`
+// and not overlapping `ctrl`.
+struct AhpfStatus ahpf_f32_state_reset(const struct AhpfF32Controller *ctrl,
+                                       struct AhpfF32State *state);
+
+// The number of successful steps since `state` was initialised or reset, into `*out`.
+//
+// # Safety
+// `state` is NULL or from `ahpf_f32_state_init`; `out` is NULL or writable.
+struct AhpfStatus ahpf_f32_state_steps(const struct AhpfF32State *state,
+                                       uint64_t *out);
+
+// One control period: from the measurement `m`, the reference `r` and `dt` (s since the
+// previous successful step, in `(0, dt_max_s]`; typical 0.001) to the saturated joint
+// torques in `*cmd` and, when `diag` is not NULL, the step's signals in `*diag`.
+//
+// On failure (bad pointer, non-finite or out-of-range input, numerical breakdown) the
+// status names the input, and neither `state` nor `*cmd` nor `*diag` changed: apply the
+// safe command (hold the last torque for a few periods at most, then brake) and try again
+// with the next sample.
+//
+// # Safety
+// `ctrl` is NULL or from `ahpf_f32_controller_init`; `state` NULL or from `ahpf_f32_state_init`;
+// `m`, `r` NULL or readable; `cmd` NULL or writable; `diag` NULL or writable; `cmd`, `diag`
+// do not overlap `ctrl`, `state` or each other.
+struct AhpfStatus ahpf_f32_step(const struct AhpfF32Controller *ctrl,
+                                struct AhpfF32State *state,
+                                const AhpfF32Measurement *m,
+                                const AhpfF32Reference *r,
+                                float dt,
+                                AhpfF32Command *cmd,
+                                AhpfF32Diagnostics *diag);
 
 // The name of an `AhpfCode` value, e.g. `"AHPF_CODE_NON_FINITE"` (static, NUL-terminated;
 // `"AHPF_CODE_UNKNOWN"` for a value that is no code).
@@ -827,84 +905,6 @@ struct AhpfStatus ahpf_step(const struct AhpfController *ctrl,
                             double dt,
                             AhpfCommand *cmd,
                             AhpfDiagnostics *diag);
-
-// Fills `*out` with the configuration of `preset` (an `AhpfPreset`) for `scheme` (an
-// `AhpfScheme`), the preset's gains included; edit the gains, then
-// `ahpf_f32_controller_init`.
-//
-// # Safety
-// `out` is NULL or points at a writable `AhpfF32ConfigSpec`.
-struct AhpfStatus ahpf_f32_config_default(uint32_t preset,
-                                          uint32_t scheme,
-                                          AhpfF32ConfigSpec *out);
-
-// Validates a configuration without building a controller: `AHPF_CODE_OK`, or the code
-// and `field` of the first bad parameter.
-//
-// # Safety
-// `spec` is NULL or points at a readable `AhpfF32ConfigSpec`.
-struct AhpfStatus ahpf_f32_config_validate(const AhpfF32ConfigSpec *spec);
-
-// Validates `spec` and builds its controller in `storage` (at least
-// `AHPF_F32_CONTROLLER_SIZE` bytes aligned to `AHPF_F32_CONTROLLER_ALIGN`, e.g. an
-// `AhpfF32ControllerStorage`); `*out` then points at it (into `storage`). The controller is
-// read-only from then on.
-//
-// # Safety
-// `storage` is NULL or writable for `storage_size` bytes and not in use; `spec` is NULL or
-// readable; `out` is NULL or writable.
-struct AhpfStatus ahpf_f32_controller_init(void *storage,
-                                           size_t storage_size,
-                                           const AhpfF32ConfigSpec *spec,
-                                           struct AhpfF32Controller **out);
-
-// Writes `ctrl`'s initial state in `storage` (at least `AHPF_F32_STATE_SIZE` bytes aligned to
-// `AHPF_F32_STATE_ALIGN`, e.g. an `AhpfF32StateStorage`); `*out` then points at it.
-//
-// # Safety
-// `ctrl` is NULL or from `ahpf_f32_controller_init`; `storage` is NULL or writable for
-// `storage_size` bytes, not in use and not overlapping `ctrl`; `out` is NULL or writable.
-struct AhpfStatus ahpf_f32_state_init(const struct AhpfF32Controller *ctrl,
-                                      void *storage,
-                                      size_t storage_size,
-                                      struct AhpfF32State **out);
-
-// Puts `state` back to `ctrl`'s initial state: every estimate at its initial value, the
-// integrators at zero, no step taken.
-//
-// # Safety
-// `ctrl` is NULL or from `ahpf_f32_controller_init`; `state` is NULL or from `ahpf_f32_state_init`
-// and not overlapping `ctrl`.
-struct AhpfStatus ahpf_f32_state_reset(const struct AhpfF32Controller *ctrl,
-                                       struct AhpfF32State *state);
-
-// The number of successful steps since `state` was initialised or reset, into `*out`.
-//
-// # Safety
-// `state` is NULL or from `ahpf_f32_state_init`; `out` is NULL or writable.
-struct AhpfStatus ahpf_f32_state_steps(const struct AhpfF32State *state,
-                                       uint64_t *out);
-
-// One control period: from the measurement `m`, the reference `r` and `dt` (s since the
-// previous successful step, in `(0, dt_max_s]`; typical 0.001) to the saturated joint
-// torques in `*cmd` and, when `diag` is not NULL, the step's signals in `*diag`.
-//
-// On failure (bad pointer, non-finite or out-of-range input, numerical breakdown) the
-// status names the input, and neither `state` nor `*cmd` nor `*diag` changed: apply the
-// safe command (hold the last torque for a few periods at most, then brake) and try again
-// with the next sample.
-//
-// # Safety
-// `ctrl` is NULL or from `ahpf_f32_controller_init`; `state` NULL or from `ahpf_f32_state_init`;
-// `m`, `r` NULL or readable; `cmd` NULL or writable; `diag` NULL or writable; `cmd`, `diag`
-// do not overlap `ctrl`, `state` or each other.
-struct AhpfStatus ahpf_f32_step(const struct AhpfF32Controller *ctrl,
-                                struct AhpfF32State *state,
-                                const AhpfF32Measurement *m,
-                                const AhpfF32Reference *r,
-                                float dt,
-                                AhpfF32Command *cmd,
-                                AhpfF32Diagnostics *diag);
 
 // The personality routine of unwinding, which the precompiled `core` of hosted targets
 // (built with unwinding) refers to from its unwind tables even with `panic = "abort"`.
