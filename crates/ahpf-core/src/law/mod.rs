@@ -18,6 +18,7 @@ pub mod integrals;
 pub mod internal;
 pub mod reference;
 mod sense;
+mod stages;
 mod state;
 mod step;
 pub mod torque;

@@ -2,13 +2,14 @@
 //! camera, on the wrenches of the instant its frame shows). The vision filter, the
 //! encoder-aided headings and the wrench fusion are in [`crate::estimators::sensing`].
 
-use nalgebra::{RealField, Vector2, Vector3};
+use nalgebra::RealField;
 
 use crate::estimators::latency::WrenchDelay;
 use crate::estimators::rls::RlsSample;
 use crate::surface::SurfacePoint;
 use crate::types::Measurement;
 
+use super::stages::sensing::Poses;
 use super::{Controller, State};
 
 impl<T: RealField + Copy> Controller<T> {
@@ -16,19 +17,17 @@ impl<T: RealField + Copy> Controller<T> {
     /// onto the configured bounds (the step's commit makes the spare current). `ring` is the
     /// wrench ring after this sample, `None` without a delayed camera (the caller keeps and
     /// commits it: returning the 0.5 KB `Option` from here cost a copy every step).
-    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
     pub(super) fn identify(
         &self,
         state: &mut State<T>,
         m: &Measurement<T>,
         ring: Option<&WrenchDelay<T>>,
-        x_t: Vector3<T>,
-        p1: Vector2<T>,
-        p2: Vector2<T>,
+        poses: &Poses<T>,
         surf: Option<SurfacePoint<T>>,
         dt: T,
     ) {
+        let Poses { x_t, p1, p2, .. } = *poses;
         let cfg = &self.config;
         let gravity = cfg.gravity;
         // Wrist-wrench identification of mass and COM; with a delayed camera, the wrenches of

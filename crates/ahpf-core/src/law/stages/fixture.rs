@@ -1,0 +1,96 @@
+//! A consistent instant of the paper system for the stages' unit tests: the paper's
+//! configuration `q₁ = (π/3, π/2, 0)`, `q₂ = (−π/3, −π/2, 0)` with the true link lengths, the
+//! tip 0.3 m above the grasp midpoint, and a rigid object twist realised exactly by the joint
+//! rates (`q̇ᵢ = Jᵢ⁻¹ (G v_t)ᵢ`).
+
+use core::f64::consts::PI;
+
+use nalgebra::{Vector2, Vector3, Vector6};
+
+use crate::config::{Preset, paper_system};
+use crate::grasp::GraspGeometry;
+use crate::law::{join, split, xy};
+use crate::surface::Surface;
+use crate::types::{Measurement, Reference};
+use crate::{ConfigBuilder, Controller, Scheme};
+
+use super::sensing::Poses;
+
+pub(crate) struct Fixture {
+    pub ctrl: Controller<f64>,
+    pub m: Measurement<f64>,
+}
+
+impl Fixture {
+    pub fn paper() -> Self {
+        Self::with(Preset::Paper)
+    }
+
+    pub fn full_wrench() -> Self {
+        Self::with(Preset::FullWrench)
+    }
+
+    pub fn true_lengths(&self) -> Vector6<f64> {
+        let [a, b, c] = paper_system::LINK_LENGTHS_M;
+        Vector6::new(a, b, c, a, b, c)
+    }
+
+    fn with(preset: Preset) -> Self {
+        let cfg = ConfigBuilder::<f64>::preset(preset, Scheme::Ahpf)
+            .build()
+            .expect("preset is valid");
+        let ctrl = Controller::new(cfg);
+        let q = Vector6::new(PI / 3.0, PI / 2.0, 0.0, -PI / 3.0, -PI / 2.0, 0.0);
+        let mut f = Self {
+            ctrl,
+            m: Measurement {
+                q,
+                qd: Vector6::zeros(),
+                x_e: [Vector3::zeros(); 2],
+                xd_e: [Vector3::zeros(); 2],
+                x_t: Vector3::zeros(),
+                xd_t: Vector3::zeros(),
+                f_e: [Vector3::zeros(); 2],
+                vision_fresh: true,
+            },
+        };
+        let l = f.true_lengths();
+        let arm = f.ctrl.config().arm;
+        let [x1, x2] = arm.forward_kinematics(&l, &q);
+        let pt = (xy(&x1) + xy(&x2)) / 2.0 + Vector2::new(0.0, 0.3);
+        let v_t = Vector3::new(0.05, -0.02, 0.1);
+        let geom = GraspGeometry::new(&xy(&x1), &xy(&x2), &pt, &pt).expect("grasp");
+        let ve = split(&(geom.g * v_t));
+        let j = arm.jacobian(&l, &q);
+        let inv = |k: usize| j[k].try_inverse().expect("not singular") * ve[k];
+        f.m.qd = join(&inv(0), &inv(1));
+        f.m.x_e = [x1, x2];
+        f.m.xd_e = ve;
+        f.m.x_t = Vector3::new(pt.x, pt.y, 0.0);
+        f.m.xd_t = v_t;
+        f
+    }
+
+    /// The poses as the stages read them (the measurement unfiltered).
+    pub fn poses(&self) -> Poses<f64> {
+        Poses {
+            x_t: self.m.x_t,
+            p1: xy(&self.m.x_e[0]),
+            p2: xy(&self.m.x_e[1]),
+            pt: xy(&self.m.x_t),
+            omega: self.m.xd_t.z,
+        }
+    }
+
+    /// Hold the tip where it is with a 10 N squeeze, in free space.
+    pub fn reference(&self) -> Reference<f64> {
+        Reference {
+            x_td: self.m.x_t,
+            xd_td: Vector3::zeros(),
+            xdd_td: Vector3::zeros(),
+            lambda_id: 10.0,
+            lambda_td: 0.0,
+            surface: Surface::None,
+        }
+    }
+}
