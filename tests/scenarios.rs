@@ -148,7 +148,7 @@ fn a_rerun_reproduces_the_trace_bit_for_bit() {
 /// Regression: with the paper's gains the two contact integrals disagree at steady contact,
 /// `s` never vanishes and the adaptation drifts in directions the closed chain cannot observe
 /// (11 N/N·m RMS of uncontrolled internal wrench in S2/S3). The consistent preset keeps it
-/// near the design note's expected 1.
+/// near `docs/system.md`'s expected 1.
 #[test]
 fn consistent_gains_keep_the_uncontrolled_internal_wrench_below_2_5() {
     for id in ScenarioId::ALL {

@@ -2,7 +2,7 @@
 //! the paper's COM estimator (eq. 19) and the wrist-wrench RLS identification of mass, COM
 //! and inertia.
 //!
-//! Synthetic data come from `common`: a rigid object (the design note's, true COM
+//! Synthetic data come from `common`: a rigid object (`docs/system.md`'s, true COM
 //! (0.030, 0.680) off the contact-point centroid (0, 0.698594)) moved along sums of sines,
 //! and the wrist wrenches that realise that motion exactly (Newton–Euler written there,
 //! half the net force per grasp plus a 20 N squeeze, the moment shared equally).
@@ -74,7 +74,7 @@ both!(
 /// The paper's holding pose on the S2 ceiling: grasp wrenches that hold the 1 kg object
 /// with a 20 N squeeze and a contact force `λ n` give `λ̂ = λ`, positive when pressing
 /// (15 N) and negative when pulling (−5 N); a wrong mass `m̂` biases it by exactly
-/// `(m̂ − m) g n_y` (design note §4: feed it an identified mass).
+/// `(m̂ − m) g n_y` (`docs/system.md`: feed it an identified mass).
 fn check_contact_paper_pose<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {
     let body = Body::paper();
     let s = snapshot(&body, &Motion::still(), 0.0);

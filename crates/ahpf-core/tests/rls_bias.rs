@@ -1,7 +1,7 @@
 //! The wrist-wrench RLS with F/T biases as unknowns, directional forgetting and a reported
 //! uncertainty (`estimators::rls` module doc, `RLS.md`).
 //!
-//! Synthetic data come from `common`: the design note's rigid object moved along sums of
+//! Synthetic data come from `common`: `docs/system.md`'s rigid object moved along sums of
 //! sines and the wrist wrenches that realise that motion exactly, to which this file adds
 //! constant biases (world- or wrist-fixed) and, where said, white Gaussian noise at the
 //! README's levels (vision 0.1 mm / 1 mrad / 0.5 mm/s and 0.5 mrad/s, F/T 0.5 N / 0.05 N·m,

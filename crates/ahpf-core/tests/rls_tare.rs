@@ -2,7 +2,7 @@
 //! against an independent batch generalised-least-squares solution, and excitation gating
 //! over a long static hold (`estimators::rls`, `RLS.md`).
 //!
-//! Synthetic data come from `common`: the design note's rigid object moved along sums of sines
+//! Synthetic data come from `common`: `docs/system.md`'s rigid object moved along sums of sines
 //! and the wrist wrenches that realise that motion exactly, plus world-fixed biases and white
 //! Gaussian noise at the README's levels (vision 0.1 mm / 1 mrad / 0.5 mm/s, F/T 0.5 N /
 //! 0.05 N·m).

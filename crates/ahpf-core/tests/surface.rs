@@ -1,7 +1,7 @@
 //! Constraint surfaces (eqs. 5–7, `docs/system.md#parameters`) against hand computations of the
 //! scenarios S2 (sloped ceiling) and S3 (disc), and rejection of invalid surfaces.
 //!
-//! The hand values are written as decimal literals worked out from the design note's
+//! The hand values are written as decimal literals worked out from `docs/system.md`'s
 //! formulas; the property tests compare against those formulas evaluated in f64.
 
 #[macro_use]
@@ -14,7 +14,7 @@ use common::*;
 use nalgebra::{RealField, Vector2, Vector3};
 use proptest::prelude::*;
 
-/// S2 as the design note writes it: environment `x/2 + y − (y₀ + 0.03) > 0`.
+/// S2 as `docs/system.md` writes it: environment `x/2 + y − (y₀ + 0.03) > 0`.
 fn s2<T: RealField + Copy>() -> Surface<T> {
     Surface::flat_from_line(t(0.5), t(1.0), t(Y0 + 0.03)).expect("valid line")
 }
@@ -37,7 +37,7 @@ fn at64<T: RealField + Copy + Into<f64>>(surface: &Surface<T>, p: [f64; 2]) -> V
     )
 }
 
-/// Hand values (design note §1): S2 at three points and S3 at three points,
+/// Hand values (`docs/system.md`): S2 at three points and S3 at three points,
 /// `(x, y) → (d, n_x, n_y)`; `√1.25 = 1.118033989`.
 fn check_hand_values<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {
     let n2 = [-0.447_213_595_5, -0.894_427_191_0];
@@ -73,7 +73,7 @@ both!(
     1e-6
 );
 
-/// The design note's formulas at random points: S2 `d = (x/2 + y − y₀ − 0.03)/√1.25`,
+/// `docs/system.md`'s formulas at random points: S2 `d = (x/2 + y − y₀ − 0.03)/√1.25`,
 /// `n = −(0.5, 1)/√1.25`; S3 `d = 0.4 − |p − c|`, `n = (p − c)/|p − c|`; `J_t = (n, 0)`.
 fn check_formulas<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {
     // Away from the disc's centre, where its normal is ill-conditioned.
@@ -106,7 +106,7 @@ both!(
     1e-6
 );
 
-/// The scenario paths (design note §5) lie on their surfaces: S2's
+/// The scenario paths (`docs/system.md`) lie on their surfaces: S2's
 /// `(0.08 cos 0.2πt − 0.08, y₀ + 0.04(1 − cos 0.2πt) + 0.03)` has `d = 0` on S2, S3's
 /// `(−0.4 sin ψ, y₀ + 0.4(1 − cos ψ) + 0.03)` has `d = 0` and `n = (−sin ψ, −cos ψ)` on S3.
 fn check_paths_on_surfaces<T: RealField + Copy + Into<f64>>(name: &str, tol: f64) {

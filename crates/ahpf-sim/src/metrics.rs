@@ -1,4 +1,4 @@
-//! The design note's metrics (§5), computed from a [`Trace`] against the simulator's ground
+//! The metrics of `docs/system.md` (§5), computed from a [`Trace`] against the simulator's ground
 //! truth, never against the controller's own estimates.
 //!
 //! Window `[5, 10]` s for the tracking and force errors; estimates at the last sample (10 s);

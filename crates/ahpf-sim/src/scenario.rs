@@ -3,7 +3,7 @@
 //!
 //! The trajectories carry constant offsets (+0.05/+0.06 m in S1, +0.03 m in S2 and S3) that
 //! put the desired start 78 mm and 30 mm from the actual tip. By default they are blended in
-//! with a smoothstep `σ(u) = 3u² − 2u³` over the first second (design note §5); the raw step
+//! with a smoothstep `σ(u) = 3u² − 2u³` over the first second (`docs/system.md`); the raw step
 //! of the paper is an option.
 
 use ahpf_core::Surface;

@@ -1,5 +1,5 @@
 //! Static self-checks of the plant against an independent closed-chain statics computation
-//! written here from the design note (forward kinematics, Jacobians and gravity torques of
+//! written here from `docs/system.md` (forward kinematics, Jacobians and gravity torques of
 //! the 3R arms, the object's balance), not from the plant's own helpers.
 
 #![allow(clippy::needless_range_loop)] // index loops mirror the equations here

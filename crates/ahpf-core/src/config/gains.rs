@@ -94,7 +94,7 @@ impl<T: RealField + Copy> Gains<T> {
     }
 
     /// The paper's gains with the force loops' integral action made faster, which the paper's
-    /// own values are too slow for at this plant (design note §5: the contact force still
+    /// own values are too slow for at this plant (`docs/system.md`: the contact force still
     /// closing a 3.6 N gap at 5 s in S2): `γ` (internal force), `β`, `κ` ×10. The contact
     /// integral's torque weight `γ_t` stays at the paper's 15: at 150 it pushes with
     /// `γ_t Δλ_Ft` ≈ 150 N at steady contact (see [`Gains::consistent`]), saturates the joints
@@ -122,7 +122,7 @@ impl<T: RealField + Copy> Gains<T> {
     /// 11 N/N·m RMS of uncontrolled internal wrench in S2 and S3. With `γ_t = 0` the contact
     /// integral acts through the reference velocity only (admittance-like), `β` ×10 keeps it as
     /// fast, and combined with [`Sliding::ChainProjected`](super::Sliding::ChainProjected) the internal wrench drops to about
-    /// 1.5 (design note §3 expected about 1).
+    /// 1.5 (`docs/system.md` expected about 1).
     pub fn consistent() -> Self {
         let p = Self::paper();
         Self {

@@ -74,7 +74,7 @@ pub enum ContactMass {
     /// The wrist-wrench RLS identification (default for AHPF), with its identified F/T biases
     /// removed from the wrenches eq. 15 sums.
     Identified,
-    /// The adaptive dynamics' `θ̂_Jod[0] = m̂_o` (drifts: not recommended, design note §4).
+    /// The adaptive dynamics' `θ̂_Jod[0] = m̂_o` (drifts: not recommended, `docs/system.md`).
     Adaptive,
     /// The initial guess, never updated (what CHPF uses).
     Fixed,
@@ -88,7 +88,7 @@ pub enum Sliding {
     Paper,
     /// Orthogonally projected onto the estimated motion space of the closed chain
     /// `range(Ĵ_D† J_o𝓡)`: removes the part of `s` the weld cannot follow, which otherwise
-    /// loads the grasp with internal wrenches and feeds parameter drift (design note §3).
+    /// loads the grasp with internal wrenches and feeds parameter drift (`docs/system.md`).
     ChainProjected,
 }
 

@@ -1,4 +1,4 @@
-//! The paper's system (design note §1) and the configuration built from it: the plant values,
+//! The paper's system (`docs/system.md`) and the configuration built from it: the plant values,
 //! the 0.8× uncertainty set and the paper's gains and options (§5).
 
 use nalgebra::{RealField, Vector2, Vector3, Vector6};
@@ -12,7 +12,7 @@ use crate::estimators::{InertialEstimate, RlsConfig};
 use crate::kinematics::DualArm;
 use crate::regressors::{arm_dynamics_parameters, lumped_lengths, object_parameters};
 
-/// The plant values of the paper system (design note §1), from which the paper's
+/// The plant values of the paper system (`docs/system.md`), from which the paper's
 /// uncertainty set (0.8×) is formed.
 pub mod paper_system {
     /// Link lengths of each arm, m.

@@ -5,7 +5,7 @@
 //! object frame and `R` the object's rotation.
 //!
 //! **Its fixed point is the centroid of the three points**, whatever the mass distribution:
-//! `Σ e_i ≡ 0`, so at rest `Σ f̂_i = 0` and `x̂_o` is the centroid (design note §4). It gives
+//! `Σ e_i ≡ 0`, so at rest `Σ f̂_i = 0` and `x̂_o` is the centroid (`docs/system.md`). It gives
 //! a consistent object frame for `J_o` and `𝓡`, not the mass centre; for that use
 //! [`super::RlsEstimator`].
 //!

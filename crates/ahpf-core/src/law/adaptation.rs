@@ -76,7 +76,7 @@ fn arr_mut<T, const N: usize>(v: &mut SVector<T, N>) -> &mut [T; N] {
 }
 
 /// One explicit-Euler step of an adaptation law, projected: [`project`] of
-/// `θ + (gain·grad − (θ − θ₀)·leak [− (θ − θ_c)·k_c])`, element by element in one pass (the
+/// `θ + (gain·grad − (θ − θ₀)·leak [− (θ − θ_c)·k_c])`, element by element in a single loop (the
 /// operations of the vector expression, in its order).
 #[inline]
 fn euler_projected<T: RealField + Copy, const N: usize>(
@@ -123,7 +123,7 @@ pub struct AdaptationInput<'a, T: RealField + Copy> {
     pub y_fi: (&'a LambdaMap<T>, T),
     /// `Y_k` per arm (eq. 2).
     pub y_k: &'a [Matrix3<T>; 2],
-    /// `(𝓡⁻¹J_o†)ᵀ K (x̃̇_t + αx̃_t)` split per arm (eq. 49 with the derivative, design note §3).
+    /// `(𝓡⁻¹J_o†)ᵀ K (x̃̇_t + αx̃_t)` split per arm (eq. 49 with the derivative, `docs/system.md`, errata).
     pub kin_error: &'a [Vector3<T>; 2],
     /// Centre of the `θ̂_Jod` leakage (the identified payload), if any.
     pub jod_centre: Option<SVector<T, 14>>,

@@ -1,5 +1,6 @@
 //! Contact detection: which force terms act (paper §3 assumes contact is known; the law
-//! README's "Contact gating" says why detection needs more than the force estimate).
+//! `docs/law.md`, "The full-wrench law", says why detection needs more than the force
+//! estimate).
 
 use nalgebra::RealField;
 
@@ -37,7 +38,7 @@ pub fn in_contact<T: RealField + Copy>(
 }
 
 /// Whether the contact-force terms of eqs. 25 (beyond the approach cap), 44 and 47 act: with
-/// [`ContactDetection::ForceThreshold`] whenever a surface is given (the landed reading), with
+/// [`ContactDetection::ForceThreshold`] whenever a surface is given (the paper's reading), with
 /// [`ContactDetection::Gated`] only in contact.
 #[inline]
 pub fn force_terms_active<T: RealField + Copy>(

@@ -18,7 +18,7 @@ pub fn tip_error<T: RealField + Copy>(x_td: &Vector3<T>, x_t: &Vector3<T>) -> Ve
 }
 
 /// `P = I − J_tᵀJ_t` (3×3) for `J_t = (n_x, n_y, 0)`: keeps the tangential and heading parts of
-/// a tip error (law README, "The consistent contact law").
+/// a tip error (`docs/law.md`, "A consistent contact equilibrium").
 #[inline]
 pub fn tangent_projector<T: RealField + Copy>(n3: &Vector3<T>) -> Matrix3<T> {
     Matrix3::identity() - n3 * n3.transpose()

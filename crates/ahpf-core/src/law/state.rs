@@ -12,7 +12,7 @@ use super::adaptation::AtBound;
 pub struct Estimates<T: RealField + Copy> {
     /// `θ̂_k`: link lengths `(l₁₁, l₁₂, l₁₃, l₂₁, l₂₂, l₂₃)`, m (eq. 49).
     pub theta_k: Vector6<T>,
-    /// `θ̂_d` per arm (eq. 45), regressors.md §1.
+    /// `θ̂_d` per arm (eq. 45), `docs/regressors.md`.
     pub theta_d: [SVector<T, 9>; 2],
     /// `θ̂_Jod = (m̂_o ϑ; Î_o ϑ)` (eq. 46).
     pub theta_jod: SVector<T, 14>,

@@ -1,4 +1,4 @@
-//! The joint torque of eq. 44 (with the internal-force term once, design note §3):
+//! The joint torque of eq. 44 (with the internal-force term once: `docs/system.md`, errata):
 //!
 //! `τ = K_p s + Y_dθ̂_d + Y_Jodθ̂_Jod − Y_ftθ̂_ft λ_t + Y_fIθ̂_fI λ_I + Ĵ_Dᵀ E (Δλ_I + γΔλ_FI)
 //!      + (𝓡⁻¹J_o†Ĵ_D)ᵀ[K(Δx̂_t + αx̃_t) − R_tJ_tᵀ(Δλ_t + γ_tΔλ_Ft)]`

@@ -158,7 +158,7 @@ pub fn wrap(a: f64) -> f64 {
 
 // ---------------------------------------------------------------- the paper's system
 
-/// y₀ = 0.81·√3 − 0.505, the tip height at t = 0 (design note §1).
+/// y₀ = 0.81·√3 − 0.505, the tip height at t = 0 (`docs/system.md`).
 pub const Y0: f64 = 0.897_961;
 pub const GRAVITY: f64 = 9.81;
 pub const LENGTHS: [f64; 3] = [0.400, 0.285, 0.220];
@@ -180,7 +180,7 @@ pub struct Body {
 }
 
 impl Body {
-    /// The design note's object: tip (0, y₀), true COM (0.030, 0.680), grasps (±0.15 and
+    /// `docs/system.md`'s object: tip (0, y₀), true COM (0.030, 0.680), grasps (±0.15 and
     /// −0.15, 0.59891), m = 1 kg, I = 0.02 kg·m², EE headings 150° and 30°.
     pub fn paper() -> Self {
         let tip = Vector2::new(0.0, Y0);

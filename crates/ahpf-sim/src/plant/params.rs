@@ -41,7 +41,7 @@ pub struct SystemParams {
 }
 
 impl Default for SystemParams {
-    /// The design note's values. Arm 1's base x is `0.15 − 0.2 + 0.505·√3/2 = 0.3873427` m
+    /// The values of `docs/system.md`. Arm 1's base x is `0.15 − 0.2 + 0.505·√3/2 = 0.3873427` m
     /// (the note's 0.38734 rounded): with the rounded value the two end-effectors at `q0` would
     /// be 0.2999946 m apart instead of the grasp spacing 0.30 m, a 5.4 µm loop mismatch.
     /// With the exact value EE1 = (0.150, 0.598910, 150°), EE2 its mirror, COM (0.030, 0.680000),

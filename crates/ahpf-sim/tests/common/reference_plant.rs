@@ -65,7 +65,7 @@ pub const BASE_ANGLES: [f64; 2] = [0.0, PI];
 pub const M_O: f64 = 1.0;
 /// Object inertia about its COM, kg·m².
 pub const I_O: f64 = 0.02;
-/// Nominal COM→grasp 1, COM→grasp 2 vectors in the object frame, m (design note §1).
+/// Nominal COM→grasp 1, COM→grasp 2 vectors in the object frame, m (`docs/system.md`).
 pub const R_GRASP_NOMINAL: [[f64; 2]; 2] = [[0.120, -0.08109], [-0.180, -0.08109]];
 /// COM→tip in the object frame, m.
 pub const R_TIP: [f64; 2] = [-0.030, 0.21796];
@@ -377,7 +377,7 @@ impl Weld {
 }
 
 /// Object COM at t = 0 (object angle 0): end-effector 1 at [`q_init`] minus the nominal
-/// COM→grasp 1, = (0.030, 0.6800002) m (design note: (0.030, 0.680)).
+/// COM→grasp 1, = (0.030, 0.6800002) m (`docs/system.md`: (0.030, 0.680)).
 pub fn com_init() -> [f64; 2] {
     let ee = arm_fk(0, &split(&q_init())[0]).ee();
     [ee[0] - R_GRASP_NOMINAL[0][0], ee[1] - R_GRASP_NOMINAL[0][1]]

@@ -137,3 +137,76 @@ fn euler_step<T: RealField + Copy>(
     };
     adaptation::adapt_into(cur, next, &inp, &gains, &cfg.bounds, &cfg.initial)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::law::stages::fixture::Fixture;
+
+    #[test]
+    fn an_unconverged_identification_centres_theta_jod_on_the_initial_guess() {
+        let f = Fixture::full_wrench();
+        let cfg = f.ctrl.config();
+        let state = f.ctrl.initial_state();
+        let rls = state.rls();
+        let i = rls.estimate();
+        let got = jod_centre(cfg, rls, i.mass_kg * 2.0, &i, &state.estimates().theta_k);
+        let i0 = &cfg.initial.inertial;
+        let want = object_parameters(&state.estimates().theta_k, i0.mass_kg, i0.inertia_kgm2);
+        assert_eq!(got, want);
+    }
+
+    #[test]
+    fn on_the_reference_the_kinematic_error_vanishes_and_chpf_adapts_nothing() {
+        let f = Fixture::paper();
+        let mut r = f.reference();
+        r.xd_td = f.m.xd_t;
+        let c = f.chain(&r, &nalgebra::Vector3::zeros());
+        let mut cfg = *f.ctrl.config();
+        let k = kinematic_error(&cfg, &c.tip, &c.motion, &c.gs.geom);
+        assert!(k[0].norm() + k[1].norm() < 1e-12, "{k:?}");
+        cfg.scheme = Scheme::Chpf;
+        let mut est = c.state.est;
+        let trig = cfg.arm.trig(&f.m.q);
+        let reg = crate::law::stages::regressors::regressors(
+            &cfg,
+            &crate::law::stages::regressors::RegressorInput {
+                trig: &trig,
+                m: &f.m,
+                r: &r,
+                geom: &c.gs.geom,
+                basis: None,
+                internal: &c.internal,
+                forces: &c.forces,
+                motion: &c.motion,
+                surf: &c.surf,
+                xd_tr: &c.tip.xd_tr,
+                omega: c.poses.omega,
+            },
+        );
+        let pay = crate::law::stages::payload::identified_payload(
+            &cfg,
+            c.state.rls(),
+            c.state.estimates(),
+            &c.poses,
+        );
+        let at = adapted(
+            &cfg,
+            &mut est,
+            &AdaptInput {
+                trig: &trig,
+                m: &f.m,
+                geom: &c.gs.geom,
+                tip: &c.tip,
+                motion: &c.motion,
+                reg: &reg,
+                payload: &pay,
+                rls_next: c.state.rls(),
+                grasp_bias: &c.state.grasp_bias,
+                dt: 1e-3,
+            },
+        );
+        assert_eq!(est.spare(), c.state.est.spare(), "CHPF writes no estimate");
+        assert!(!at.theta_k && !at.theta_jod);
+    }
+}

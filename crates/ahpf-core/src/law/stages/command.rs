@@ -108,3 +108,74 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+mod terms_tests {
+    use super::*;
+    use crate::law::stages::fixture::Fixture;
+    use crate::law::stages::{rates, regressors};
+
+    #[test]
+    fn gated_off_contact_terms_add_nothing_and_the_sum_is_eq_44() {
+        let f = Fixture::full_wrench();
+        let cfg = f.ctrl.config();
+        let r = f.reference();
+        let c = f.chain(&r, &Vector3::new(10.0, 0.0, 0.0));
+        let trig = cfg.arm.trig(&f.m.q);
+        let reg = regressors::regressors(
+            cfg,
+            &regressors::RegressorInput {
+                trig: &trig,
+                m: &f.m,
+                r: &r,
+                geom: &c.gs.geom,
+                basis: c.internal.basis.as_ref(),
+                internal: &c.internal,
+                forces: &c.forces,
+                motion: &c.motion,
+                surf: &c.surf,
+                xd_tr: &c.tip.xd_tr,
+                omega: c.poses.omega,
+            },
+        );
+        let e = rates::internal_directions(c.internal.basis.as_ref(), &c.gs.geom);
+        let mut with_c = c.tip.c;
+        with_c.x = 1.0;
+        let terms = torque_terms(
+            cfg,
+            c.state.estimates(),
+            &TorqueInput {
+                s: &c.motion.s,
+                reg: &reg,
+                jhat: &c.kin.jhat,
+                geom: &c.gs.geom,
+                internal_e: &e,
+                columns: c.internal.columns,
+                forces: &c.forces,
+                e_p: &c.tip.e_p,
+                c: &with_c,
+            },
+        );
+        assert!(!c.forces.force_on && terms.contact_ff.is_none());
+        let free = torque::tip_feedback(
+            &c.kin.jhat,
+            &c.gs.geom.w,
+            &c.tip.e_p,
+            &Vector3::zeros(),
+            0.0,
+            0.0,
+            0.0,
+        );
+        assert_eq!(
+            terms.tip_fb, free,
+            "R_tJ_tᵀ must not act with the contact terms off"
+        );
+        let sum = terms.k_p_s
+            + terms.arm_dynamics
+            + terms.object_dynamics
+            + terms.internal_ff
+            + terms.internal_fb
+            + terms.tip_fb;
+        assert!((torque::torque(&terms) - sum).norm() < 1e-12);
+    }
+}

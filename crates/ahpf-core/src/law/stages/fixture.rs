@@ -9,7 +9,7 @@ use nalgebra::{Vector2, Vector3, Vector6};
 
 use crate::config::{Preset, paper_system};
 use crate::grasp::GraspGeometry;
-use crate::law::{join, split, xy};
+use crate::law::{Estimates, join, split, xy};
 use crate::surface::Surface;
 use crate::types::{Measurement, Reference};
 use crate::{ConfigBuilder, Controller, Scheme};
@@ -91,6 +91,84 @@ impl Fixture {
             lambda_id: 10.0,
             lambda_td: 0.0,
             surface: Surface::None,
+        }
+    }
+}
+
+/// Stages 2–7 of one step at the fixture's instant, from the initial state with the true
+/// link lengths, in free space.
+pub(crate) struct Chain {
+    pub poses: Poses<f64>,
+    pub surf: super::sensing::SurfaceAtTip<f64>,
+    pub gs: super::grasp::GraspState<f64>,
+    pub internal: super::grasp::InternalMeasurement<f64>,
+    pub forces: super::forces::ForceErrors<f64>,
+    pub kin: super::kinematics::EstimatedKinematics<f64>,
+    pub tip: super::tip_error::TipErrors<f64>,
+    pub motion: super::rates::ReferenceMotion<f64>,
+    pub state: crate::State<f64>,
+}
+
+impl Fixture {
+    /// [`Chain`] for reference `r` and internal reference `lambda_id`.
+    pub fn chain(&self, r: &Reference<f64>, lambda_id: &Vector3<f64>) -> Chain {
+        use super::{forces, grasp, kinematics, payload, rates, sensing, tip_error};
+        let cfg = self.ctrl.config();
+        let mut state = self.ctrl.initial_state();
+        let i = crate::law::state::Buffered::new(Estimates {
+            theta_k: self.true_lengths(),
+            ..*state.estimates()
+        });
+        state.est = i;
+        let poses = self.poses();
+        let surf = sensing::surface_at_tip(&r.surface, &poses.pt).expect("surface");
+        let rls = state.rls();
+        let pay = payload::identified_payload(cfg, rls, state.estimates(), &poses);
+        let obj = payload::object_point(cfg, &state.com, &poses, &pay, 1e-3);
+        let gs =
+            grasp::grasp_state(cfg, &state.grasp_bias, &self.m, &poses, &obj.x_o).expect("grasp");
+        let internal = grasp::internal_measurement(cfg, &gs, lambda_id).expect("internal");
+        let forces =
+            forces::force_errors(cfg, &state, &self.m, r, rls, &pay, &surf, &internal, 1e-3);
+        let trig = cfg.arm.trig(&self.m.q);
+        let kin = kinematics::estimated_kinematics(
+            cfg,
+            state.estimates(),
+            None,
+            &trig,
+            &self.m,
+            &gs.geom,
+        )
+        .expect("kinematics");
+        let appr = tip_error::approach(cfg, surf.point.as_ref(), false, 0.0, 1e-3);
+        let tip = tip_error::tip_errors(cfg, r, &poses.x_t, &kin.xd_t_hat, &surf, &forces, appr);
+        let motion = rates::reference_motion(
+            cfg,
+            &rates::MotionInput {
+                r,
+                m: &self.m,
+                geom: &gs.geom,
+                basis: internal.basis.as_ref(),
+                forces: &forces,
+                jpinv: &kin.jpinv,
+                tip: &tip,
+                n3: &surf.n3,
+                prev: None,
+                prev_approach_m: 0.0,
+                omega: poses.omega,
+                dt: 1e-3,
+            },
+        );
+        Chain {
+            poses,
+            surf,
+            gs,
+            internal,
+            forces,
+            kin,
+            tip,
+            motion,
+            state,
         }
     }
 }

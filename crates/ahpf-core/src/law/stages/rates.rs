@@ -210,3 +210,23 @@ mod tests {
         assert_eq!(d.p_dot, Matrix3::identity() * 2.0);
     }
 }
+
+#[cfg(test)]
+mod motion_tests {
+    use crate::law::stages::fixture::Fixture;
+    use nalgebra::Vector3;
+
+    #[test]
+    fn on_the_reference_with_the_true_lengths_the_reference_rates_are_the_joint_rates() {
+        for f in [Fixture::paper(), Fixture::full_wrench()] {
+            let mut r = f.reference();
+            r.xd_td = f.m.xd_t;
+            // Internal wrench on its reference (the fixture's wrist wrenches are zero).
+            let c = f.chain(&r, &Vector3::zeros());
+            assert!(c.tip.x_tilde.norm() < 1e-15);
+            let err = (c.motion.qd_r - f.m.qd).norm() / f.m.qd.norm();
+            assert!(err < 1e-3, "q̇_r off the joint rates by {err:e}");
+            assert!((c.motion.s - (c.motion.qd_r - f.m.qd)).norm() < 1e-6 * f.m.qd.norm());
+        }
+    }
+}

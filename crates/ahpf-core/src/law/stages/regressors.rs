@@ -93,3 +93,52 @@ pub(in crate::law) fn regressors<T: RealField + Copy>(
         lam_t,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::law::stages::fixture::Fixture;
+
+    #[test]
+    fn free_space_forms_no_contact_regressor_and_the_squeeze_scales_y_fi() {
+        let f = Fixture::paper();
+        let cfg = f.ctrl.config();
+        let r = f.reference();
+        let c = f.chain(&r, &Vector3::new(10.0, 0.0, 0.0));
+        let trig = cfg.arm.trig(&f.m.q);
+        let mut forces = c.forces;
+        forces.lambda_t_hat = -3.0;
+        let reg = regressors(
+            cfg,
+            &RegressorInput {
+                trig: &trig,
+                m: &f.m,
+                r: &r,
+                geom: &c.gs.geom,
+                basis: c.internal.basis.as_ref(),
+                internal: &c.internal,
+                forces: &forces,
+                motion: &c.motion,
+                surf: &c.surf,
+                xd_tr: &c.tip.xd_tr,
+                omega: c.poses.omega,
+            },
+        );
+        assert!(reg.y_ft.is_none());
+        assert_eq!(
+            reg.lam_t, 0.0,
+            "a pulling contact estimate feeds nothing forward"
+        );
+        assert_eq!(reg.y_fi_scale, c.internal.lambda_i_meas.x);
+        // Y_d at the reference motion against the arm regressor formed directly.
+        let y = crate::regressors::arm_dynamics_regressors(
+            &trig,
+            &f.m.qd,
+            &c.motion.qd_r,
+            &c.motion.qdd_r,
+            cfg.gravity,
+        );
+        let th = c.state.estimates().theta_d;
+        assert_eq!(reg.y_d[0].mul(&th[0]), y[0].mul(&th[0]));
+    }
+}
