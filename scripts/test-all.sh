@@ -37,6 +37,11 @@ fi
 step "benchmarks, once each (smoke test; numbers come from full runs, never from tests)"
 cargo bench --bench control_cycle --bench simulation -- --test
 
+if [ -x crates/ahpf-ffi/ci.sh ]; then
+  step "C ABI (crates/ahpf-ffi): header up to date, error paths, the S2 loop from C11 and C++17 bit for bit against Rust, then on Cortex-M4F/M7 under QEMU (installs its apt packages)"
+  crates/ahpf-ffi/ci.sh
+fi
+
 if [ -f pyproject.toml ]; then
   step "Python package: pip install . into a fresh venv, then pytest"
   venv=target/venv-test

@@ -9,6 +9,7 @@
  *
  * Exit status: 0 when every run matched, 1 otherwise.
  */
+#include <float.h>
 #include <stdint.h>
 #include <string.h>
 
@@ -168,8 +169,9 @@ static uint64_t quantile(uint64_t rank) {
 }
 
 /* One 10 s run of `law` with the f64 (use_f32 = 0) or f32 controller; 0 when every torque
- * matched the Rust loop's bit for bit. */
-static int run(uint32_t law, int use_f32, const char *name) {
+ * matched the Rust loop's bit for bit. With `perturb` (a control run) k_p is one ulp off
+ * the Rust loop's, and the run passes only when the torques differ. */
+static int run(uint32_t law, int use_f32, int perturb, const char *name) {
   AhpfTestbedPlant *plant = NULL;
   AhpfTestbedReference *ref = NULL;
   AhpfController *c64 = NULL;
@@ -195,6 +197,7 @@ static int run(uint32_t law, int use_f32, const char *name) {
   } else {
     AhpfConfigSpec spec;
     s = spec_f64(law, &spec);
+    if (perturb) spec.gains.k_p *= 1.0 + DBL_EPSILON;
     if (s.code == AHPF_CODE_OK) s = ahpf_controller_init(&controller_f64, sizeof controller_f64, &spec, &c64);
     if (s.code == AHPF_CODE_OK) s = ahpf_state_init(c64, &state_f64, sizeof state_f64, &s64);
   }
@@ -280,27 +283,33 @@ static int run(uint32_t law, int use_f32, const char *name) {
     print_u64(counts.max);
     platform_print(" (per ahpf_step call, the call included)\n");
   }
+  if (perturb) {
+    platform_print(name);
+    platform_print(mismatches != 0 ? ": differs, as it must\n" : ": did NOT differ\n");
+    return mismatches != 0 ? 0 : 1;
+  }
   return mismatches == 0 ? 0 : 1;
 }
 
 #if defined(S2_MCU_F64)
 /* On a Cortex-M: the law firmware/ and mcu/ run, one scalar per build. */
-#define S2_RUNS X(AHPF_TESTBED_LAW_PAPER_TUNED, 0, "C loop [f64]")
+#define S2_RUNS X(AHPF_TESTBED_LAW_PAPER_TUNED, 0, 0, "C loop [f64]")
 #elif defined(S2_MCU_F32)
-#define S2_RUNS X(AHPF_TESTBED_LAW_PAPER_TUNED, 1, "C loop [f32]")
+#define S2_RUNS X(AHPF_TESTBED_LAW_PAPER_TUNED, 1, 0, "C loop [f32]")
 #else
 /* Every law with both scalars. */
 #define S2_RUNS \
-  X(AHPF_TESTBED_LAW_PAPER_TUNED, 0, "paper+tuned AHPF f64") \
-  X(AHPF_TESTBED_LAW_PAPER_TUNED, 1, "paper+tuned AHPF f32") \
-  X(AHPF_TESTBED_LAW_FULL_WRENCH_AHPF, 0, "full-wrench AHPF f64") \
-  X(AHPF_TESTBED_LAW_FULL_WRENCH_AHPF, 1, "full-wrench AHPF f32") \
-  X(AHPF_TESTBED_LAW_FULL_WRENCH_CHPF, 0, "full-wrench CHPF f64")
+  X(AHPF_TESTBED_LAW_PAPER_TUNED, 0, 0, "paper+tuned AHPF f64") \
+  X(AHPF_TESTBED_LAW_PAPER_TUNED, 1, 0, "paper+tuned AHPF f32") \
+  X(AHPF_TESTBED_LAW_FULL_WRENCH_AHPF, 0, 0, "full-wrench AHPF f64") \
+  X(AHPF_TESTBED_LAW_FULL_WRENCH_AHPF, 1, 0, "full-wrench AHPF f32") \
+  X(AHPF_TESTBED_LAW_FULL_WRENCH_CHPF, 0, 0, "full-wrench CHPF f64") \
+  X(AHPF_TESTBED_LAW_PAPER_TUNED, 0, 1, "control: paper+tuned f64 with k_p one ulp off")
 #endif
 
 int main(void) {
   int failed = 0;
-#define X(law, f32, name) failed |= run(law, f32, name);
+#define X(law, f32, perturb, name) failed |= run(law, f32, perturb, name);
   S2_RUNS
 #undef X
   platform_print(failed ? "s2_loop: FAILED\n" : "s2_loop: OK\n");
