@@ -39,9 +39,12 @@ step "ahpf-ffi: tests (header up to date, error paths, ABI = Rust API bit for bi
 cargo test --locked
 
 step "ahpf-ffi: the staticlib, and the header alone as C11 and C++17 (-pedantic)"
-cargo build --release --locked
+# The staticlib alone (`cargo rustc --crate-type staticlib`): compiled together with the rlib
+# and cdylib crate types, LTO keeps every Rust symbol and the step costs more (+820
+# instructions per call on the Cortex-M7, f64).
+cargo rustc --release --locked --crate-type staticlib
 cp target/release/libahpf_ffi.a "$out/libahpf_ffi.a"
-cargo build --release --locked --features testbed
+cargo rustc --release --locked --crate-type staticlib --features testbed
 cp target/release/libahpf_ffi.a "$out/libahpf_ffi_testbed.a"
 printf '#include "ahpf.h"\nint main(void) { return AHPF_CODE_OK; }\n' >"$out/header_only.c"
 gcc -std=c11 "${warn[@]}" -Iinclude -c "$out/header_only.c" -o "$out/header_only_c.o"
@@ -121,7 +124,8 @@ for v in $variants; do
   step "staticlib for thumbv7em-none-eabihf, $cpu (Debian rustc, -Z build-std)"
   env -u RUSTFLAGS -u RUSTC_WRAPPER -u CARGO_BUILD_TARGET RUSTC="$rustc_bin" RUSTC_BOOTSTRAP=1 \
     CARGO_TARGET_DIR="$tdir" CARGO_TARGET_THUMBV7EM_NONE_EABIHF_RUSTFLAGS="-C target-cpu=$cpu" \
-    "$cargo_bin" build --release --locked --target thumbv7em-none-eabihf --features testbed \
+    "$cargo_bin" rustc --release --locked --crate-type staticlib --target thumbv7em-none-eabihf \
+    --features testbed \
     -Z build-std=core,compiler_builtins -Z build-std-features=compiler-builtins-mem
   built="$built $cpu"
 done

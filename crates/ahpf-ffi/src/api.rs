@@ -8,7 +8,7 @@ use core::ffi::c_void;
 use ahpf_core::{Config, ConfigBuilder, Controller, State};
 
 use crate::status::{AhpfArg, AhpfCode, AhpfStatus};
-use crate::storage::{check_buffer, check_ptr, read_in, slot_mut, slot_ref, write_slot};
+use crate::storage::{check_buffer, check_ptr, read_in, ref_in, slot_mut, slot_ref, write_slot};
 use crate::types::{
     AhpfCommandOf, AhpfConfigSpecOf, AhpfDiagnosticsOf, AhpfGainsOf, AhpfMeasurementOf,
     AhpfReferenceOf, Real, preset_of, scheme_of,
@@ -183,20 +183,26 @@ pub unsafe fn step<T: Real>(
 ) -> Result<(), AhpfStatus> {
     // SAFETY: forwarded contract.
     let ctrl = unsafe { controller::<T>(ctrl)? };
-    // SAFETY: forwarded contract (copies: the inputs may alias anything).
-    let m = unsafe { read_in(m, AhpfArg::Measurement)? }.to_core()?;
+    // SAFETY: forwarded contract; the inputs are read into the core's types here, before
+    // any output is written.
+    let m = unsafe { ref_in(m, AhpfArg::Measurement)? }.to_core()?;
     // SAFETY: as above.
-    let r = unsafe { read_in(r, AhpfArg::Reference)? }.to_core()?;
+    let r = unsafe { ref_in(r, AhpfArg::Reference)? }.to_core()?;
     check_ptr(cmd, AhpfArg::Command)?;
     if !diag.is_null() {
         check_ptr(diag, AhpfArg::Diagnostics)?;
     }
     // SAFETY: forwarded contract.
     let state = unsafe { state_mut::<T>(state)? };
-    let c = ctrl.step(state, &m, &r, dt)?;
+    // Read in place: moving the command out of the result would copy it (0.4 KB in f64).
+    let res = ctrl.step(state, &m, &r, dt);
+    let c = match &res {
+        Ok(c) => c,
+        Err(e) => return Err(AhpfStatus::from(*e)),
+    };
     // SAFETY: non-NULL and aligned (checked), writable and not the controller's or the
     // state's (the caller's contract); the borrows of both ended with the step.
-    unsafe { cmd.write(AhpfCommandOf::from_core(&c)) };
+    unsafe { cmd.write(AhpfCommandOf::from_core(c)) };
     if !diag.is_null() {
         // SAFETY: as for `cmd`.
         unsafe { diag.write(AhpfDiagnosticsOf::from_core(&c.diagnostics)) };

@@ -172,6 +172,19 @@ pub unsafe fn read_in<X: Copy>(p: *const X, arg: AhpfArg) -> Result<X, AhpfStatu
     Ok(unsafe { p.read() })
 }
 
+/// The caller's `*p` borrowed for the call, after [`check_ptr`] (no copy: the step reads
+/// the fields straight into the core's types).
+///
+/// # Safety
+/// As [`read_in`], and nothing writes `*p` during `'a` (the call: inputs are read before
+/// any output is written, so an output may still overlap an input).
+pub unsafe fn ref_in<'a, X>(p: *const X, arg: AhpfArg) -> Result<&'a X, AhpfStatus> {
+    check_ptr(p, arg)?;
+    // SAFETY: non-NULL and aligned (checked), readable and unwritten during 'a (the
+    // caller's contract); any bit pattern is a valid `X`.
+    Ok(unsafe { &*p })
+}
+
 /// A caller buffer for a slot of `X`: non-NULL, aligned, at least `size` bytes.
 pub fn check_buffer<X>(p: *mut c_void, size: usize) -> Result<*mut Slot<X>, AhpfStatus> {
     let slot = p.cast::<Slot<X>>();
