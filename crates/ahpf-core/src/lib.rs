@@ -26,6 +26,9 @@ pub mod kinematics;
 pub mod law;
 pub mod pinv;
 pub mod regressors;
+/// The paper's scenarios as data (references, surfaces, set points, metric window), shared
+/// by the simulator and the embedded testbed.
+pub mod scenario;
 pub mod surface;
 pub mod trig;
 pub mod types;

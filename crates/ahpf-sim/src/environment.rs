@@ -7,26 +7,11 @@ use nalgebra::Vector2;
 
 use crate::plant::SimError;
 
-/// `y₀ = 0.81·√3 − 0.505`, the tip height at t = 0 (m).
+pub use ahpf_core::scenario::{s2_flat, s3_disc};
+
+/// `y₀ = 0.81·√3 − 0.505`, the tip height at t = 0 (m): [`ahpf_core::scenario::Y0_M`].
 pub fn y0() -> f64 {
-    0.81 * 3f64.sqrt() - 0.505
-}
-
-/// Scenario S2's sloped ceiling: point `(0, y₀ + 0.03)`, normal `−(0.5, 1)/√1.25` (eq. 73).
-pub fn s2_flat() -> Surface<f64> {
-    let s = 1.25f64.sqrt();
-    Surface::Flat {
-        point: Vector2::new(0.0, y0() + 0.03),
-        normal: Vector2::new(-0.5 / s, -1.0 / s),
-    }
-}
-
-/// Scenario S3's disc: centre `(0, y₀ + 0.43)`, radius 0.4 m (eq. 75).
-pub fn s3_disc() -> Surface<f64> {
-    Surface::Disc {
-        centre: Vector2::new(0.0, y0() + 0.43),
-        radius: 0.4,
-    }
+    ahpf_core::scenario::Y0_M
 }
 
 /// Penetration `d` (m, ≤ 0 outside the environment) and unit outward normal `n` at `p`, as
