@@ -29,6 +29,33 @@ pub enum Input {
     TimeStep,
 }
 
+/// Why [`crate::Controller::begin_tare`] refused to start the tare phase (the state is
+/// unchanged).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TareError {
+    /// The configuration has no tare plan ([`crate::estimators::RlsConfig::tare`]) or does
+    /// not identify the payload.
+    NotConfigured,
+    /// The start pose holds NaN or ±∞.
+    NonFiniteStart,
+}
+
+impl fmt::Display for TareError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            TareError::NotConfigured => {
+                write!(
+                    f,
+                    "no tare: the configuration has no tare plan or no identification"
+                )
+            }
+            TareError::NonFiniteStart => write!(f, "the tare's start pose is not finite"),
+        }
+    }
+}
+
+impl core::error::Error for TareError {}
+
 /// Why a control step was rejected. On any error the caller should apply its safe command
 /// (see the crate README: hold the last torque for at most a few periods, then a gravity-only
 /// or zero-torque brake), and may call `step` again with the next sample.

@@ -87,7 +87,7 @@ pub(crate) fn parts_finite<T: nalgebra::RealField + Copy, const N: usize>(
 }
 
 pub use config::{Config, ConfigBuilder, Gains, Scheme};
-pub use error::{ConfigError, StepError};
+pub use error::{ConfigError, StepError, TareError};
 pub use law::{Controller, Diagnostics, State};
 pub use surface::Surface;
 pub use types::{Command, Measurement, Reference};

@@ -5,47 +5,32 @@
 use nalgebra::{RealField, Vector3, Vector6};
 
 use crate::config::Config;
-use crate::estimators::latency::WrenchDelay;
-use crate::surface::SurfacePoint;
 use crate::types::{Command, Measurement};
 
-use super::stages::forces::ForceErrors;
 use super::stages::kinematics::EstimatedKinematics;
-use super::stages::payload::{ObjectPoint, Payload};
 use super::stages::rates::ReferenceMotion;
 use super::stages::tip_error::TipErrors;
-use super::{AtBound, Diagnostics, Previous, State};
+use super::step::Measured;
+use super::tare::Advanced;
+use super::{AtBound, Diagnostics, Previous, State, TareStatus};
 
 /// Everything a successful step computed that the commit or the diagnostics need: the
-/// stages' results ([`super::stages`]) and the saturated torque.
-pub(super) struct Outcome<T: RealField + Copy> {
+/// stages' results ([`super::stages`], by reference) and the saturated torque.
+pub(super) struct Outcome<'a, T: RealField + Copy> {
+    /// Stages 1–4.
+    pub(super) ms: &'a Measured<'a, T>,
+    /// The estimated kinematics.
+    pub(super) kin: &'a EstimatedKinematics<T>,
+    /// The tip errors.
+    pub(super) tip: &'a TipErrors<T>,
+    /// The reference motion.
+    pub(super) motion: &'a ReferenceMotion<T>,
     /// The saturated joint torques, N·m.
     pub(super) tau: Vector6<T>,
     /// Which joints saturated.
     pub(super) saturated: [bool; 6],
     /// Which estimates sit at a bound.
     pub(super) at_bound: AtBound,
-    /// The identified payload.
-    pub(super) payload: Payload<T>,
-    /// Eq. 19 and the object's reference point.
-    pub(super) obj: ObjectPoint<T>,
-    /// The measured squeeze `λ_I` and internal components `E_mᵀF_e`, N.
-    pub(super) lambda_i: T,
-    pub(super) lambda_vec: Vector3<T>,
-    /// The surface at the tip, if any.
-    pub(super) surf: Option<SurfacePoint<T>>,
-    /// The force errors and integrals (before anti-windup).
-    pub(super) forces: ForceErrors<T>,
-    /// The estimated kinematics.
-    pub(super) kin: EstimatedKinematics<T>,
-    /// The tip errors.
-    pub(super) tip: TipErrors<T>,
-    /// The reference motion.
-    pub(super) motion: ReferenceMotion<T>,
-    /// The wrench ring after the step (delayed camera only).
-    pub(super) wrench_delay: Option<WrenchDelay<T>>,
-    /// The adaptation wrote the spare estimates (AHPF): committed with the step.
-    pub(super) adapted: bool,
     /// Step, s.
     pub(super) dt: T,
 }
@@ -74,7 +59,7 @@ fn held_integrals<T: RealField + Copy>(
     )
 }
 
-impl<T: RealField + Copy> Outcome<T> {
+impl<T: RealField + Copy> Outcome<'_, T> {
     /// Commits the step to `state` and returns its command (eq. 44's torque and the
     /// diagnostics).
     #[inline(always)]
@@ -82,23 +67,25 @@ impl<T: RealField + Copy> Outcome<T> {
         self,
         state: &mut State<T>,
         cfg: &Config<T>,
-        m_raw: &Measurement<T>,
+        (m_raw, (tare, tare_status)): (&Measurement<T>, Advanced<T>),
     ) -> Command<T> {
-        let f = &self.forces;
+        let ms = self.ms;
+        let f = ms.forces;
         let (dl_ft, dl_fi) = held_integrals(
             &self.saturated,
             (state.dl_ft, &state.dl_fi),
             (f.dl_ft, &f.dl_fi),
         );
-        let diagnostics = self.diagnostics(dl_ft, dl_fi);
-        if self.adapted {
+        let diagnostics = self.diagnostics(dl_ft, dl_fi, tare_status);
+        state.tare = tare;
+        if cfg.scheme == crate::config::Scheme::Ahpf {
             state.est.commit();
         }
         state.rls.commit();
-        state.com = self.obj.com_next;
+        state.com = ms.obj.com_next;
         state.vision.commit();
-        if let Some(ring) = self.wrench_delay {
-            state.wrench_delay = ring;
+        if let Some(ring) = ms.wrench_delay {
+            state.wrench_delay = *ring;
         }
         state.dl_ft = dl_ft;
         state.dl_fi = dl_fi;
@@ -162,19 +149,20 @@ impl<T: RealField + Copy> Outcome<T> {
 
     /// The step's diagnostics with the committed integrals `dl_ft`, `dl_fi` (N·s).
     #[inline(always)]
-    fn diagnostics(&self, dl_ft: T, dl_fi: Vector3<T>) -> Diagnostics<T> {
-        let (p, f) = (&self.payload, &self.forces);
+    fn diagnostics(&self, dl_ft: T, dl_fi: Vector3<T>, tare: TareStatus<T>) -> Diagnostics<T> {
+        let ms = self.ms;
+        let (p, f) = (ms.pay, ms.forces);
         Diagnostics {
-            com_eq19: self.obj.x_o19,
+            com_eq19: ms.obj.x_o19,
             com_rls: p.com_rls,
-            com_used: self.obj.x_o,
+            com_used: ms.obj.x_o,
             mass_rls_kg: p.mass_rls,
             inertia_rls_kgm2: p.inertial.inertia_kgm2,
             mass_contact_kg: p.mass_contact,
             lambda_t_hat: f.lambda_t_hat,
-            lambda_i: self.lambda_i,
-            lambda_i_vec: self.lambda_vec,
-            penetration_m: self.surf.map_or(T::zero(), |sp| sp.penetration_m),
+            lambda_i: ms.internal.lambda_i,
+            lambda_i_vec: ms.internal.lambda_vec,
+            penetration_m: ms.surf.point.map_or(T::zero(), |sp| sp.penetration_m),
             in_contact: f.in_contact,
             force_terms_active: f.force_on,
             dl_ft,
@@ -185,6 +173,7 @@ impl<T: RealField + Copy> Outcome<T> {
             xd_t_hat: self.kin.xd_t_hat,
             rt_jt: self.tip.c,
             at_bound: self.at_bound,
+            tare,
         }
     }
 }

@@ -21,6 +21,7 @@ mod sense;
 mod stages;
 mod state;
 mod step;
+pub mod tare;
 pub mod torque;
 mod validate;
 
@@ -35,6 +36,7 @@ pub use adaptation::AtBound;
 pub use reference::rt_jt;
 use state::Previous;
 pub use state::{BoundTimes, Diagnostics, Estimates, State};
+pub use tare::{TarePhase, TareStatus};
 /// reported 1σ is within this fraction of its value (10 %); until then the initial guess is.
 pub const JOD_CENTRE_MAX_REL_STD: f64 = 0.1;
 
@@ -108,6 +110,7 @@ impl<T: RealField + Copy> Controller<T> {
             xd_t_hat: z3,
             rt_jt: z3,
             at_bound: AtBound::default(),
+            tare: tare::TareStatus::none(),
         }
     }
 
@@ -144,6 +147,7 @@ impl<T: RealField + Copy> Controller<T> {
             in_contact: false,
             approach_m: T::zero(),
             prev: None,
+            tare: None,
             bound_time_s: BoundTimes::zero(),
             steps: 0,
         }

@@ -42,7 +42,7 @@ pub fn tip_reference_velocity<T: RealField + Copy>(
 /// `ẍ_tr = ẍ_td + α x̃̇ − β(c Δλ_t + ċ Δλ_Ft)`, with `x̃̇` the derivative of the error used in
 /// eq. 25 (from measured velocities).
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(never)]
 pub fn tip_reference_acceleration<T: RealField + Copy>(
     xdd_td: &Vector3<T>,
     x_tilde_dot: &Vector3<T>,
@@ -59,7 +59,7 @@ pub fn tip_reference_acceleration<T: RealField + Copy>(
 /// Eq. 26 per arm: `q̇_r = Ĵ_D†(J_o𝓡 ẋ_tr + v_I)`, with `v_I` the internal-force term
 /// (`κ𝓕ᵀΔλ_FI`, or `κ E Δλ_FI` with every internal direction). Returns `(q̇_r, v)`, `v` the
 /// grasp twist before the pseudoinverse.
-#[inline]
+#[inline(never)]
 pub fn reference_joint_rates<T: RealField + Copy>(
     jpinv: &[Matrix3<T>; 2],
     g: &SMatrix<T, 6, 3>,
@@ -72,7 +72,7 @@ pub fn reference_joint_rates<T: RealField + Copy>(
 }
 
 /// Eq. 28: `q̈_r = d(Ĵ_D†)/dt v + Ĵ_D† v̇`, with `d(Ĵ_D†)/dt` differenced across cycles.
-#[inline]
+#[inline(never)]
 pub fn reference_joint_accelerations<T: RealField + Copy>(
     jpinv: &[Matrix3<T>; 2],
     jpinv_dot: &[Matrix3<T>; 2],

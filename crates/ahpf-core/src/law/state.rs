@@ -67,6 +67,8 @@ pub struct Diagnostics<T: RealField + Copy> {
     pub rt_jt: Vector3<T>,
     /// Which estimates the projection held at a bound this step.
     pub at_bound: AtBound,
+    /// Whether this step ran the tare maneuver, and the time it has left, s.
+    pub tare: super::TareStatus<T>,
 }
 
 /// Values carried from one step to the next for the numerical derivatives in eq. 28.
@@ -241,6 +243,8 @@ pub struct State<T: RealField + Copy> {
     pub(crate) in_contact: bool,
     pub(crate) approach_m: T,
     pub(crate) prev: Option<Previous<T>>,
+    /// The tare phase in progress ([`super::tare`]).
+    pub(crate) tare: Option<super::TarePhase<T>>,
     pub(crate) bound_time_s: BoundTimes<T>,
     pub(crate) steps: u64,
 }
@@ -270,6 +274,10 @@ impl<T: RealField + Copy> State<T> {
     /// Time each estimate has spent at a projection bound since the start, s.
     pub fn bound_times_s(&self) -> &BoundTimes<T> {
         &self.bound_time_s
+    }
+    /// The tare phase in progress, if any ([`super::Controller::begin_tare`]).
+    pub fn tare(&self) -> Option<&super::TarePhase<T>> {
+        self.tare.as_ref()
     }
     /// Successful steps so far.
     pub fn steps(&self) -> u64 {

@@ -11,12 +11,14 @@ use crate::kinematics::DualTrig;
 use crate::types::{Command, Measurement, Reference};
 
 use super::commit::Outcome;
-use super::stages::grasp::{GraspState, InternalMeasurement};
+use super::internal::InternalBasis;
+use super::stages::grasp::InternalMeasurement;
 use super::stages::payload::{ObjectPoint, Payload};
 use super::stages::sensing::{Poses, SurfaceAtTip};
 use super::stages::{adapt, command, forces, grasp, kinematics, payload, rates};
 use super::stages::{regressors, sensing, tip_error};
 use super::{Controller, State, finite};
+use crate::grasp::GraspGeometry;
 
 /// Where the step keeps the measurement it reads: the camera predicted over its latency and
 /// the preprocessed measurement (each `None` where unused).
@@ -25,26 +27,34 @@ struct Slots<T: RealField + Copy> {
     sensed: Option<Measurement<T>>,
 }
 
-/// Stages 1–4 of one step.
-struct Measured<'a, T: RealField + Copy> {
-    /// The measurement as the law reads it.
-    m: &'a Measurement<T>,
+/// Stages 1–4 of one step, by reference into [`Controller::run_step`]'s frame (moving the
+/// grasp geometry and the internal basis into an aggregate cost a copy of each every step).
+pub(super) struct Measured<'a, T: RealField + Copy> {
+    /// The measurement as the law reads it (aided rates, fused wrenches).
+    pub(super) m: &'a Measurement<T>,
     /// The link trigonometry of `m.q`, shared by every kinematic and dynamic map.
-    trig: DualTrig<T>,
-    poses: Poses<T>,
-    surf: SurfaceAtTip<T>,
+    trig: &'a DualTrig<T>,
+    poses: &'a Poses<T>,
+    pub(super) surf: &'a SurfaceAtTip<T>,
     /// The wrench ring after this sample (delayed camera only).
-    wrench_delay: Option<WrenchDelay<T>>,
-    pay: Payload<T>,
-    obj: ObjectPoint<T>,
-    gs: GraspState<T>,
-    internal: InternalMeasurement<T>,
-    forces: forces::ForceErrors<T>,
+    pub(super) wrench_delay: Option<&'a WrenchDelay<T>>,
+    pub(super) pay: &'a Payload<T>,
+    pub(super) obj: &'a ObjectPoint<T>,
+    /// The grasp geometry about the object's reference point.
+    geom: &'a GraspGeometry<T>,
+    /// The internal basis where every internal direction is controlled.
+    basis: Option<&'a InternalBasis<T>>,
+    pub(super) internal: &'a InternalMeasurement<T>,
+    pub(super) forces: &'a forces::ForceErrors<T>,
 }
 
 impl<T: RealField + Copy> Controller<T> {
     /// [`Self::step_with_internal`] without clearing the step's scratch on failure (the RLS,
     /// the vision filter and the estimates are written into spares committed on success).
+    /// Stages 1–4: the measurement as the law reads it, the identified payload and the
+    /// object's reference point, the grasp and its internal wrench, the force errors; then
+    /// [`Self::control`]. Every check that can fail before the law proper runs first, so the
+    /// stages' large results are returned by value, never through a `Result`.
     #[inline(always)]
     pub(super) fn run_step(
         &self,
@@ -54,39 +64,28 @@ impl<T: RealField + Copy> Controller<T> {
         lambda_id: &Vector3<T>,
         dt: T,
     ) -> Result<Command<T>, StepError> {
+        let cfg = &self.config;
         self.validate(m_given, r, dt)?;
         if !finite(lambda_id) {
             return Err(StepError::NonFinite(crate::error::Input::Reference));
         }
+        // During the tare the maneuver's pose replaces the task's (`super::tare`).
+        let tare_r = self.tare_reference(state.tare.as_ref(), r);
+        let tare = super::tare::advanced(self.tare_plan(), state.tare, &r.x_td, dt);
+        let r = tare_r.as_ref().unwrap_or(r);
+        // 1. The camera predicted over its latency, the filtered poses (`m` with aided rates
+        //    and fused wrenches; the identification keeps `m_raw`), the surface at the tip,
+        //    the grasp chord.
         let mut slots = Slots {
             ahead: None,
             sensed: None,
         };
-        let measured = self.measure(state, m_given, r, lambda_id, &mut slots, dt)?;
-        let outcome = self.control(state, &measured, r, dt)?;
-        Ok(outcome.commit(state, &self.config, m_given))
-    }
-
-    /// Stages 1–4: the measurement as the law reads it, the identified payload and the
-    /// object's reference point, the grasp and its internal wrench, the force errors.
-    #[inline(always)]
-    fn measure<'a>(
-        &self,
-        state: &mut State<T>,
-        m_given: &'a Measurement<T>,
-        r: &Reference<T>,
-        lambda_id: &Vector3<T>,
-        slots: &'a mut Slots<T>,
-        dt: T,
-    ) -> Result<Measured<'a, T>, StepError> {
-        let cfg = &self.config;
-        // 1. The camera predicted over its latency, the filtered poses (`m` with aided rates
-        //    and fused wrenches; the identification keeps `m_raw`), the surface at the tip.
         let m_raw = sensing::latency_predicted(cfg, m_given, &mut slots.ahead);
         let trig = cfg.arm.trig(&m_raw.q);
         let poses = sensing::sensed_poses(cfg, state, m_raw, &trig, dt, &mut slots.sensed);
         let m = slots.sensed.as_ref().unwrap_or(m_raw);
         let surf = sensing::surface_at_tip(&r.surface, &poses.pt)?;
+        let chord = grasp::grasp_chord(cfg, &poses)?;
         // 2. The RLS updated into its spare, the payload, eq. 19, the reference point.
         // (The wrench ring only with a delayed camera: copying it costs ~1 500 instructions.)
         let wrench_delay =
@@ -96,27 +95,32 @@ impl<T: RealField + Copy> Controller<T> {
         let pay = payload::identified_payload(cfg, rls_next, state.est.get(), &poses);
         let obj = payload::object_point(cfg, &state.com, &poses, &pay, dt);
         // 3. The grasp and its internal wrench (eqs. 3–4, 12–13).
-        let gs = grasp::grasp_state(cfg, &state.grasp_bias, m, &poses, &obj.x_o)?;
-        let internal = grasp::internal_measurement(cfg, &gs, lambda_id)?;
+        let geom = grasp::grasp_geometry(&poses, &chord, &obj.x_o);
+        let f_e6 = grasp::internal_wrench_reading(cfg, &state.grasp_bias, m, &poses);
+        let basis = grasp::internal_basis(&chord);
+        let internal = grasp::internal_measurement(&chord, &geom, basis.as_ref(), &f_e6, lambda_id);
         // 4. The contact estimate, detection, force errors (eqs. 15, 21–24).
         let forces = forces::force_errors(cfg, state, m, r, rls_next, &pay, &surf, &internal, dt);
-        Ok(Measured {
+        let measured = Measured {
             m,
-            trig,
-            poses,
-            surf,
-            wrench_delay,
-            pay,
-            obj,
-            gs,
-            internal,
-            forces,
-        })
+            trig: &trig,
+            poses: &poses,
+            surf: &surf,
+            wrench_delay: wrench_delay.as_ref(),
+            pay: &pay,
+            obj: &obj,
+            geom: &geom,
+            basis: basis.as_ref(),
+            internal: &internal,
+            forces: &forces,
+        };
+        self.control(state, &measured, r, dt, (m_given, tare))
     }
 
     /// Stages 5–10: the estimated kinematics, the tip errors, the reference motion, the
     /// regressors, the saturated torque from the pre-step estimates and the adaptation into
-    /// the spares.
+    /// the spares; then the commit (`given`: the measurement as given and the tare phase after
+    /// this step).
     #[inline(always)]
     fn control(
         &self,
@@ -124,36 +128,37 @@ impl<T: RealField + Copy> Controller<T> {
         ms: &Measured<'_, T>,
         r: &Reference<T>,
         dt: T,
-    ) -> Result<Outcome<T>, StepError> {
+        given: (&Measurement<T>, super::tare::Advanced<T>),
+    ) -> Result<Command<T>, StepError> {
         let cfg = &self.config;
-        let (m, f, gs) = (ms.m, &ms.forces, &ms.gs);
-        let basis = ms.internal.basis.as_ref();
+        let s = ms;
+        let (m, f, geom, basis) = (s.m, ms.forces, ms.geom, ms.basis);
         // 5. The estimated kinematics (eqs. 16–17, 27).
         if cfg.grasp_bias.is_some() {
-            state.step_trig = Some(ms.trig);
+            state.step_trig = Some(*s.trig);
         }
         let prev = state.prev.as_ref();
         let est = state.est.get();
-        let kin = kinematics::estimated_kinematics(cfg, est, prev, &ms.trig, m, &gs.geom)?;
+        let kin = kinematics::estimated_kinematics(cfg, est, prev, s.trig, m, geom)?;
         // 6. The tip errors and eq. 25.
-        let point = ms.surf.point.as_ref();
+        let point = s.surf.point.as_ref();
         let appr = tip_error::approach(cfg, point, f.in_contact, state.approach_m, dt);
-        let tip = tip_error::tip_errors(cfg, r, &ms.poses.x_t, &kin.xd_t_hat, &ms.surf, f, appr);
+        let tip = tip_error::tip_errors(cfg, r, &s.poses.x_t, &kin.xd_t_hat, s.surf, f, appr);
         // 7. The reference joint motion and the sliding variable (eqs. 26, 28, 29).
         let motion = rates::reference_motion(
             cfg,
             &rates::MotionInput {
                 r,
                 m,
-                geom: &gs.geom,
+                geom,
                 basis,
                 forces: f,
                 jpinv: &kin.jpinv,
                 tip: &tip,
-                n3: &ms.surf.n3,
+                n3: &s.surf.n3,
                 prev,
                 prev_approach_m: state.approach_m,
-                omega: ms.poses.omega,
+                omega: s.poses.omega,
                 dt,
             },
         );
@@ -161,21 +166,21 @@ impl<T: RealField + Copy> Controller<T> {
         let reg = regressors::regressors(
             cfg,
             &regressors::RegressorInput {
-                trig: &ms.trig,
+                trig: s.trig,
                 m,
                 r,
-                geom: &gs.geom,
+                geom,
                 basis,
-                internal: &ms.internal,
+                internal: ms.internal,
                 forces: f,
                 motion: &motion,
-                surf: &ms.surf,
+                surf: s.surf,
                 xd_tr: &tip.xd_tr,
-                omega: ms.poses.omega,
+                omega: s.poses.omega,
             },
         );
         // 9. The torque (eq. 44) from the pre-step estimates, saturated.
-        let internal_e = rates::internal_directions(basis, &gs.geom);
+        let internal_e = rates::internal_directions(basis, geom);
         let terms = command::torque_terms(
             cfg,
             est,
@@ -183,7 +188,7 @@ impl<T: RealField + Copy> Controller<T> {
                 s: &motion.s,
                 reg: &reg,
                 jhat: &kin.jhat,
-                geom: &gs.geom,
+                geom,
                 internal_e: &internal_e,
                 columns: ms.internal.columns,
                 forces: f,
@@ -191,40 +196,34 @@ impl<T: RealField + Copy> Controller<T> {
                 c: &tip.c,
             },
         );
-        let tau = super::torque::torque(&terms);
-        let (tau, saturated) = command::saturated(tau, &cfg.limits.tau_max)?;
+        let (tau, saturated) =
+            command::saturated(super::torque::torque(&terms), &cfg.limits.tau_max)?;
         // 10. The adaptation (eqs. 45–49) into the spare estimates.
         let adapt_in = adapt::AdaptInput {
-            trig: &ms.trig,
+            trig: s.trig,
             m,
-            geom: &gs.geom,
+            geom,
             tip: &tip,
             motion: &motion,
             reg: &reg,
-            payload: &ms.pay,
+            payload: ms.pay,
             rls_next: state.rls.spare(),
             grasp_bias: &state.grasp_bias,
             dt,
         };
         let at_bound = adapt::adapted(cfg, &mut state.est, &adapt_in);
-        self.outputs_finite(state, &ms.obj, &motion.qdd_r)?;
-        Ok(Outcome {
+        self.outputs_finite(state, ms.obj, &motion.qdd_r)?;
+        let outcome = Outcome {
+            ms,
+            kin: &kin,
+            tip: &tip,
+            motion: &motion,
             tau,
             saturated,
             at_bound,
-            payload: ms.pay,
-            obj: ms.obj,
-            lambda_i: ms.internal.lambda_i,
-            lambda_vec: ms.internal.lambda_vec,
-            surf: ms.surf.point,
-            forces: *f,
-            kin,
-            tip,
-            motion,
-            wrench_delay: ms.wrench_delay,
-            adapted: cfg.scheme == crate::config::Scheme::Ahpf,
             dt,
-        })
+        };
+        Ok(outcome.commit(state, cfg, given))
     }
 
     /// Every estimate the step leaves (the spares) and `q̈_r` finite: one sum

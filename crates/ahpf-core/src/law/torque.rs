@@ -48,7 +48,7 @@ pub fn internal_feedback<T: RealField + Copy>(
 /// The tip term `(𝓡⁻¹J_o†Ĵ_D)ᵀ[e_p − c(Δλ_t + γ_tΔλ_Ft)]`, `e_p = K(Δx̂_t + αx̃_t)`,
 /// `c = R_tJ_tᵀ` (zero where the force terms are gated off), `W = 𝓡⁻¹J_o†`.
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(never)]
 pub fn tip_feedback<T: RealField + Copy>(
     jhat: &[Matrix3<T>; 2],
     w: &SMatrix<T, 3, 6>,
@@ -82,7 +82,7 @@ pub struct TorqueTerms<T: RealField + Copy> {
 }
 
 /// Eq. 44: the sum of the terms, in the order the equation writes them.
-#[inline]
+#[inline(never)]
 pub fn torque<T: RealField + Copy>(t: &TorqueTerms<T>) -> Vector6<T> {
     let mut tau = t.k_p_s + t.arm_dynamics + t.object_dynamics + t.internal_ff;
     if let Some(ff) = &t.contact_ff {

@@ -31,7 +31,7 @@ pub fn arm_dynamics_regressor<T: RealField + Copy>(
 /// [`arm_dynamics_regressor`] for both arms from the trigonometry of [`DualArm::trig`](crate::kinematics::DualArm::trig), in
 /// the compact form the law multiplies with ([`ArmRegressor`]); the relative angles' sines
 /// and cosines come from `trig` too, so the joint angles are not needed.
-#[inline]
+#[inline(never)]
 pub fn arm_dynamics_regressors<T: RealField + Copy>(
     trig: &DualTrig<T>,
     qd: &Vector6<T>,
@@ -95,7 +95,7 @@ impl<T: RealField + Copy> ArmRegressor<T> {
 
     /// `Y_d θ` (N·m for `θ = θ_d`), factorised: the terms of joint 3 are shared by joint 2,
     /// those of joint 2 by joint 1 (12 multiplications instead of the dense 27).
-    #[inline]
+    #[inline(never)]
     pub fn mul(&self, th: &SVector<T, ARM_DYN_PARAMS>) -> Vector3<T> {
         let [a1, a2, a3] = self.a;
         let [y4_1, y4_2] = self.y4;

@@ -126,7 +126,7 @@ impl<T: RealField + Copy> ObjectRegressor<T> {
     }
 
     /// `Y_Jod θ` (N·m for `θ = θ_Jod`).
-    #[inline]
+    #[inline(never)]
     pub fn mul(&self, th: &SVector<T, 14>) -> Vector6<T> {
         let [[t0, t1, t2, t3, t4, t5, t6, t7, t8, t9, t10, t11, t12, t13]] = th.data.0;
         let mass = SVector::from_array_storage(ArrayStorage([[t0, t1, t2, t3, t4, t5, t6]]));
@@ -184,7 +184,7 @@ pub fn object_regressor<T: RealField + Copy>(
 }
 
 /// [`object_regressor`] from the trigonometry of [`DualArm::trig`], compact.
-#[inline]
+#[inline(never)]
 pub fn object_regressor_with<T: RealField + Copy>(
     trig: &DualTrig<T>,
     p: &SMatrix<T, 6, 3>,
@@ -214,7 +214,7 @@ pub fn contact_regressor<T: RealField + Copy>(
 }
 
 /// [`contact_regressor`] from the trigonometry of [`DualArm::trig`], compact.
-#[inline]
+#[inline(never)]
 pub fn contact_regressor_with<T: RealField + Copy>(
     trig: &DualTrig<T>,
     p: &SMatrix<T, 6, 3>,
@@ -238,7 +238,7 @@ pub fn internal_regressor<T: RealField + Copy>(
 }
 
 /// [`internal_regressor`] from the trigonometry of [`DualArm::trig`], compact.
-#[inline]
+#[inline(never)]
 pub fn internal_regressor_with<T: RealField + Copy>(
     trig: &DualTrig<T>,
     f_t: &Vector6<T>,

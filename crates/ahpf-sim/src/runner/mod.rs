@@ -157,36 +157,31 @@ impl Simulation {
         self.plant.time_s() - self.t0_s
     }
 
-    /// Runs the tare maneuver of the controller's RLS settings
-    /// ([`ahpf_core::estimators::RlsConfig::tare`]), once, before the scenario's first period:
-    /// the desired tip pose is the plant's start pose plus [`TarePlan::offset`](ahpf_core::estimators::rls::TarePlan::offset), the force set
-    /// points and the surface are the scenario's, the controller runs as in the task. Its
-    /// periods are not recorded; the scenario's clock starts when it ends, from rest at the
-    /// start pose. A controller error ends it and is returned as the step's error.
+    /// Runs the controller's tare phase ([`Controller::begin_tare`]), once, before the
+    /// scenario's first period, about the plant's start pose, with the scenario's force set
+    /// points and surface: the controller replaces the reference's pose by its maneuver's.
+    /// Its periods are not recorded; the scenario's clock starts when it ends, from rest at
+    /// the start pose. A controller error ends it and is returned as the step's error.
     fn run_tare(&mut self) -> Result<Result<(), StepError>, RunError> {
         self.tare_done = true;
-        let cfg = &self.opts.config;
-        let Some(plan) = cfg.rls().tare.filter(|_| cfg.runs_rls()) else {
+        let Some(duration_s) = self.controller.tare_plan().map(|p| p.duration_s) else {
             return Ok(Ok(()));
         };
         let dt = self.opts.plant.dt_s;
-        let n = (plan.duration_s / dt).round() as usize;
+        let n = (duration_s / dt).round() as usize;
         self.t0_s = n as f64 * dt;
         let start = v3(&self.plant.state().x_t);
-        let sc = self.opts.scenario;
-        for _ in 0..n {
-            let tp = self.plant.time_s();
+        self.controller
+            .begin_tare(&mut self.state, Some(&start))
+            .map_err(RunError::Tare)?;
+        let reference = self.reference(&self.opts.scenario.desired(0.0));
+        // The controller ends its phase after the plan's duration (n periods at this rate).
+        for _ in 0..=n {
+            if self.state.tare().is_none() {
+                break;
+            }
             let ps = self.plant.state();
-            let meas = self.sensors.read(tp - self.t0_s, &ps);
-            let off = plan.offset(tp);
-            let reference = Reference {
-                x_td: start + off.x,
-                xd_td: off.xd,
-                xdd_td: off.xdd,
-                lambda_id: sc.lambda_id_n,
-                lambda_td: sc.lambda_td_n,
-                surface: sc.surface(),
-            };
+            let meas = self.sensors.read(self.time_s(), &ps);
             let cmd = match self.controller.step(&mut self.state, &meas, &reference, dt) {
                 Ok(c) => c,
                 Err(e) => return Ok(Err(e)),
@@ -195,6 +190,19 @@ impl Simulation {
             self.plant.step(&tau)?;
         }
         Ok(Ok(()))
+    }
+
+    /// The controller's reference for the scenario's desired motion `d`.
+    fn reference(&self, d: &crate::scenario::Desired) -> Reference<f64> {
+        let sc = &self.opts.scenario;
+        Reference {
+            x_td: v3(&d.x),
+            xd_td: v3(&d.xd),
+            xdd_td: v3(&d.xdd),
+            lambda_id: sc.lambda_id_n,
+            lambda_td: sc.lambda_td_n,
+            surface: sc.surface(),
+        }
     }
 
     /// Number of control periods in the scenario.
@@ -228,16 +236,8 @@ impl Simulation {
         }
         let ps = self.plant.state();
         let meas = self.sensors.read(t, &ps);
-        let sc = &self.opts.scenario;
-        let d = sc.desired(t);
-        let reference = Reference {
-            x_td: v3(&d.x),
-            xd_td: v3(&d.xd),
-            xdd_td: v3(&d.xdd),
-            lambda_id: sc.lambda_id_n,
-            lambda_td: sc.lambda_td_n,
-            surface: sc.surface(),
-        };
+        let d = self.opts.scenario.desired(t);
+        let reference = self.reference(&d);
         if t <= AT_BOUND_FROM_S + 1e-9 {
             self.bound_at_start = *self.state.bound_times_s();
         }

@@ -82,6 +82,8 @@ pub enum RunError {
     Unrecorded(usize),
     /// The sample sink failed.
     Sink(String),
+    /// The controller refused its tare phase.
+    Tare(ahpf_core::TareError),
 }
 
 impl std::fmt::Display for RunError {
@@ -95,6 +97,7 @@ impl std::fmt::Display for RunError {
                  metrics need every sample"
             ),
             RunError::Sink(e) => write!(f, "trace sink: {e}"),
+            RunError::Tare(e) => write!(f, "tare: {e}"),
         }
     }
 }

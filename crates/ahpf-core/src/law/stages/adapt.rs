@@ -163,7 +163,7 @@ mod tests {
         r.xd_td = f.m.xd_t;
         let c = f.chain(&r, &nalgebra::Vector3::zeros());
         let mut cfg = *f.ctrl.config();
-        let k = kinematic_error(&cfg, &c.tip, &c.motion, &c.gs.geom);
+        let k = kinematic_error(&cfg, &c.tip, &c.motion, &c.geom);
         assert!(k[0].norm() + k[1].norm() < 1e-12, "{k:?}");
         cfg.scheme = Scheme::Chpf;
         let mut est = c.state.est;
@@ -174,7 +174,7 @@ mod tests {
                 trig: &trig,
                 m: &f.m,
                 r: &r,
-                geom: &c.gs.geom,
+                geom: &c.geom,
                 basis: None,
                 internal: &c.internal,
                 forces: &c.forces,
@@ -196,7 +196,7 @@ mod tests {
             &AdaptInput {
                 trig: &trig,
                 m: &f.m,
-                geom: &c.gs.geom,
+                geom: &c.geom,
                 tip: &c.tip,
                 motion: &c.motion,
                 reg: &reg,

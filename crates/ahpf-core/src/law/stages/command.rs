@@ -128,8 +128,8 @@ mod terms_tests {
                 trig: &trig,
                 m: &f.m,
                 r: &r,
-                geom: &c.gs.geom,
-                basis: c.internal.basis.as_ref(),
+                geom: &c.geom,
+                basis: c.basis.as_ref(),
                 internal: &c.internal,
                 forces: &c.forces,
                 motion: &c.motion,
@@ -138,7 +138,7 @@ mod terms_tests {
                 omega: c.poses.omega,
             },
         );
-        let e = rates::internal_directions(c.internal.basis.as_ref(), &c.gs.geom);
+        let e = rates::internal_directions(c.basis.as_ref(), &c.geom);
         let mut with_c = c.tip.c;
         with_c.x = 1.0;
         let terms = torque_terms(
@@ -148,7 +148,7 @@ mod terms_tests {
                 s: &c.motion.s,
                 reg: &reg,
                 jhat: &c.kin.jhat,
-                geom: &c.gs.geom,
+                geom: &c.geom,
                 internal_e: &e,
                 columns: c.internal.columns,
                 forces: &c.forces,
@@ -159,7 +159,7 @@ mod terms_tests {
         assert!(!c.forces.force_on && terms.contact_ff.is_none());
         let free = torque::tip_feedback(
             &c.kin.jhat,
-            &c.gs.geom.w,
+            &c.geom.w,
             &c.tip.e_p,
             &Vector3::zeros(),
             0.0,

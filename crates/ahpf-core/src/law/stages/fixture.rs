@@ -100,7 +100,8 @@ impl Fixture {
 pub(crate) struct Chain {
     pub poses: Poses<f64>,
     pub surf: super::sensing::SurfaceAtTip<f64>,
-    pub gs: super::grasp::GraspState<f64>,
+    pub geom: GraspGeometry<f64>,
+    pub basis: Option<crate::law::internal::InternalBasis<f64>>,
     pub internal: super::grasp::InternalMeasurement<f64>,
     pub forces: super::forces::ForceErrors<f64>,
     pub kin: super::kinematics::EstimatedKinematics<f64>,
@@ -125,21 +126,17 @@ impl Fixture {
         let rls = state.rls();
         let pay = payload::identified_payload(cfg, rls, state.estimates(), &poses);
         let obj = payload::object_point(cfg, &state.com, &poses, &pay, 1e-3);
-        let gs =
-            grasp::grasp_state(cfg, &state.grasp_bias, &self.m, &poses, &obj.x_o).expect("grasp");
-        let internal = grasp::internal_measurement(cfg, &gs, lambda_id).expect("internal");
+        let chord = grasp::grasp_chord(cfg, &poses).expect("grasp");
+        let geom = grasp::grasp_geometry(&poses, &chord, &obj.x_o);
+        let f_e6 = grasp::internal_wrench_reading(cfg, &state.grasp_bias, &self.m, &poses);
+        let basis = grasp::internal_basis(&chord);
+        let internal = grasp::internal_measurement(&chord, &geom, basis.as_ref(), &f_e6, lambda_id);
         let forces =
             forces::force_errors(cfg, &state, &self.m, r, rls, &pay, &surf, &internal, 1e-3);
         let trig = cfg.arm.trig(&self.m.q);
-        let kin = kinematics::estimated_kinematics(
-            cfg,
-            state.estimates(),
-            None,
-            &trig,
-            &self.m,
-            &gs.geom,
-        )
-        .expect("kinematics");
+        let kin =
+            kinematics::estimated_kinematics(cfg, state.estimates(), None, &trig, &self.m, &geom)
+                .expect("kinematics");
         let appr = tip_error::approach(cfg, surf.point.as_ref(), false, 0.0, 1e-3);
         let tip = tip_error::tip_errors(cfg, r, &poses.x_t, &kin.xd_t_hat, &surf, &forces, appr);
         let motion = rates::reference_motion(
@@ -147,8 +144,8 @@ impl Fixture {
             &rates::MotionInput {
                 r,
                 m: &self.m,
-                geom: &gs.geom,
-                basis: internal.basis.as_ref(),
+                geom: &geom,
+                basis: basis.as_ref(),
                 forces: &forces,
                 jpinv: &kin.jpinv,
                 tip: &tip,
@@ -162,7 +159,8 @@ impl Fixture {
         Chain {
             poses,
             surf,
-            gs,
+            geom,
+            basis,
             internal,
             forces,
             kin,

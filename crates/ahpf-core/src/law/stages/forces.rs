@@ -105,9 +105,11 @@ mod tests {
         let state = f.ctrl.initial_state();
         let poses = f.poses();
         let p = payload::identified_payload(cfg, state.rls(), state.estimates(), &poses);
-        let gs = grasp::grasp_state(cfg, &state.grasp_bias, &f.m, &poses, &poses.pt).unwrap();
+        let chord = grasp::grasp_chord(cfg, &poses).unwrap();
+        let geom = grasp::grasp_geometry(&poses, &chord, &poses.pt);
+        let f_e6 = grasp::internal_wrench_reading(cfg, &state.grasp_bias, &f.m, &poses);
         let lambda_id = Vector3::new(10.0, 0.0, 0.0);
-        let im = grasp::internal_measurement(cfg, &gs, &lambda_id).unwrap();
+        let im = grasp::internal_measurement(&chord, &geom, None, &f_e6, &lambda_id);
         let surf = SurfaceAtTip {
             point: None,
             n3: Vector3::zeros(),

@@ -41,4 +41,4 @@ pub(super) mod sensing;
 pub(super) mod tip_error;
 
 #[cfg(test)]
-mod fixture;
+pub(in crate::law) mod fixture;
