@@ -30,10 +30,11 @@ step() { printf '\n--> %s\n' "$*"; }
 
 warn=(-Wall -Wextra -Werror -pedantic)
 if [ "${AHPF_FFI_HOST:-1}" != 0 ]; then
-step "ahpf-ffi: format, clippy (warnings are errors)"
+step "ahpf-ffi: format, clippy, docs (warnings are errors)"
 cargo fmt --check
 cargo clippy --locked --all-targets -- -D warnings
 cargo clippy --locked --all-targets --features testbed -- -D warnings
+RUSTDOCFLAGS="-D warnings" cargo doc --locked --no-deps
 
 step "ahpf-ffi: tests (header up to date, error paths, ABI = Rust API bit for bit, random inputs)"
 cargo test --locked

@@ -61,7 +61,7 @@
 #define AHPF_COMMAND_SIZE 56
 
 // `sizeof(AhpfDiagnostics)`.
-#define AHPF_DIAGNOSTICS_SIZE 312
+#define AHPF_DIAGNOSTICS_SIZE 320
 
 // `sizeof(AhpfF32ConfigSpec)`.
 #define AHPF_F32_CONFIG_SPEC_SIZE 84
@@ -76,7 +76,7 @@
 #define AHPF_F32_COMMAND_SIZE 32
 
 // `sizeof(AhpfF32Diagnostics)`.
-#define AHPF_F32_DIAGNOSTICS_SIZE 160
+#define AHPF_F32_DIAGNOSTICS_SIZE 164
 
 // Bytes of storage for a plant.
 #define AHPF_TESTBED_PLANT_SIZE 4096
@@ -173,6 +173,9 @@ enum AhpfCode
   AHPF_CODE_PSEUDOINVERSE_FAILED = 28,
   // The law produced a non-finite value; nothing was committed.
   AHPF_CODE_NON_FINITE_OUTPUT = 29,
+  // `ahpf_tare_begin`: the configuration has no tare plan or does not identify the
+  // payload (`arg` = `AHPF_ARG_CONTROLLER`).
+  AHPF_CODE_TARE_NOT_CONFIGURED = 30,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L
@@ -210,6 +213,8 @@ enum AhpfArg
   AHPF_ARG_DIAGNOSTICS = 9,
   // The pointer-to-handle output (`out`).
   AHPF_ARG_OUT = 10,
+  // The tare maneuver's start pose (`ahpf_tare_begin`).
+  AHPF_ARG_START = 11,
 };
 #ifndef __cplusplus
 #if __STDC_VERSION__ >= 202311L
@@ -523,6 +528,10 @@ typedef struct AhpfDiagnosticsF32 {
   bool in_contact;
   // Whether the contact-force terms acted this step.
   bool force_terms_active;
+  // Whether this step ran the tare maneuver (`ahpf_tare_begin`).
+  bool tare_active;
+  // Time left of the tare maneuver after this step, s (0 when it ended or none ran).
+  float tare_remaining_s;
 } AhpfDiagnosticsF32;
 
 // The `f32` diagnostics.
@@ -694,6 +703,10 @@ typedef struct AhpfDiagnosticsF64 {
   bool in_contact;
   // Whether the contact-force terms acted this step.
   bool force_terms_active;
+  // Whether this step ran the tare maneuver (`ahpf_tare_begin`).
+  bool tare_active;
+  // Time left of the tare maneuver after this step, s (0 when it ended or none ran).
+  double tare_remaining_s;
 } AhpfDiagnosticsF64;
 
 // The `f64` diagnostics.
@@ -911,6 +924,41 @@ struct AhpfStatus ahpf_step(const struct AhpfController *ctrl,
 // Nothing calls it: this library never unwinds. (Bare-metal builds compile `core` with
 // `panic = "abort"` and need none.)
 void rust_eh_personality(void);
+
+// Enters the tare phase: from the next step the controller runs its configuration's tare
+// maneuver about `start` (`double[3]`: `(x m, y m, θ rad)`, e.g. the measured tip pose; NULL:
+// the first tare step's task reference pose), then the task resumes. Restarts a tare in
+// progress. `AHPF_CODE_TARE_NOT_CONFIGURED` where the configuration has no tare plan or does
+// not identify the payload; `AHPF_CODE_NON_FINITE` for a non-finite `start`; the state is
+// then unchanged.
+//
+// # Safety
+// `ctrl`, `state` as for `ahpf_state_reset`; `start` NULL or readable for three doubles.
+struct AhpfStatus ahpf_tare_begin(const struct AhpfController *ctrl,
+                                  struct AhpfState *state,
+                                  const double *start);
+
+// Leaves the tare phase at once (the task reference acts from the next step).
+//
+// # Safety
+// As `ahpf_state_reset`.
+struct AhpfStatus ahpf_tare_end(const struct AhpfController *ctrl,
+                                struct AhpfState *state);
+
+// `ahpf_tare_begin` for `f32` (`start`: three floats or NULL).
+//
+// # Safety
+// As `ahpf_tare_begin`.
+struct AhpfStatus ahpf_f32_tare_begin(const struct AhpfF32Controller *ctrl,
+                                      struct AhpfF32State *state,
+                                      const float *start);
+
+// `ahpf_tare_end` for `f32`.
+//
+// # Safety
+// As `ahpf_state_reset`.
+struct AhpfStatus ahpf_f32_tare_end(const struct AhpfF32Controller *ctrl,
+                                    struct AhpfF32State *state);
 
 // Writes the S2 plant (at rest, the tip in contact) into `storage`.
 //

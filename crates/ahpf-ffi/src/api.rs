@@ -106,7 +106,7 @@ unsafe fn controller<'a, T: Real>(ctrl: *const c_void) -> Result<&'a Controller<
 /// Writes `ctrl`'s initial state into `storage` and points `*out` at it.
 ///
 /// # Safety
-/// `ctrl` as for [`controller`]; `storage` as for [`controller_init`], not overlapping
+/// `ctrl` as for `controller`; `storage` as for [`controller_init`], not overlapping
 /// `ctrl`; `out` is NULL or writable for one pointer.
 pub unsafe fn state_init<T: Real>(
     ctrl: *const c_void,
@@ -139,23 +139,36 @@ unsafe fn state_mut<'a, T: Real>(state: *mut c_void) -> Result<&'a mut State<T>,
 /// Puts the state back to `ctrl`'s initial state (every estimate at its initial value).
 ///
 /// # Safety
-/// As for [`controller`] and [`state_mut`]; the two do not overlap.
+/// As for `controller` and `state_mut`; the two do not overlap.
 pub unsafe fn state_reset<T: Real>(
     ctrl: *const c_void,
     state: *mut c_void,
 ) -> Result<(), AhpfStatus> {
     // SAFETY: forwarded contract.
+    let (ctrl, state) = unsafe { controller_and_state::<T>(ctrl, state)? };
+    *state = ctrl.initial_state();
+    Ok(())
+}
+
+/// The controller at `ctrl` and the state at `state`, checked.
+///
+/// # Safety
+/// As for `controller` and `state_mut`; the two do not overlap.
+pub unsafe fn controller_and_state<'a, T: Real>(
+    ctrl: *const c_void,
+    state: *mut c_void,
+) -> Result<(&'a Controller<T>, &'a mut State<T>), AhpfStatus> {
+    // SAFETY: forwarded contract.
     let ctrl = unsafe { controller::<T>(ctrl)? };
     // SAFETY: forwarded contract.
     let state = unsafe { state_mut::<T>(state)? };
-    *state = ctrl.initial_state();
-    Ok(())
+    Ok((ctrl, state))
 }
 
 /// The number of successful steps of the state, into `out`.
 ///
 /// # Safety
-/// As for [`state_mut`]; `out` is NULL or writable for one `u64`.
+/// As for `state_mut`; `out` is NULL or writable for one `u64`.
 pub unsafe fn state_steps<T: Real>(state: *mut c_void, out: *mut u64) -> Result<(), AhpfStatus> {
     check_ptr(out, AhpfArg::Out)?;
     // SAFETY: forwarded contract.
@@ -169,7 +182,7 @@ pub unsafe fn state_steps<T: Real>(state: *mut c_void, out: *mut u64) -> Result<
 /// measurement, reference and `dt` (s since the previous successful step).
 ///
 /// # Safety
-/// `ctrl` and `state` as for [`controller`] and [`state_mut`], not overlapping; `m`, `r`
+/// `ctrl` and `state` as for `controller` and `state_mut`, not overlapping; `m`, `r`
 /// NULL or readable for one of their type; `cmd` NULL or writable for one command; `diag`
 /// NULL or writable for one diagnostics; `cmd` and `diag` not overlapping `ctrl` or `state`.
 pub unsafe fn step<T: Real>(

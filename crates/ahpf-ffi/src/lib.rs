@@ -6,7 +6,7 @@
 //! alignments are constants of `include/ahpf.h` ([`storage`]); every other argument is a
 //! `#[repr(C)]` plain-data struct ([`types`]). Every function returns an [`AhpfStatus`]
 //! naming what went wrong and which argument, field and index caused it ([`status`]); none
-//! can panic across the boundary (the profiles abort on panic, and [`panic`] traps).
+//! can panic across the boundary (the profiles abort on panic, and [`mod@panic`] traps).
 //!
 //! Two scalar types: `f64` (`ahpf_*`, [`abi_f64`]) and `f32` (`ahpf_f32_*`, [`abi_f32`]),
 //! both thin wrappers of the generic [`api`].
@@ -38,6 +38,7 @@ pub mod api;
 pub mod panic;
 pub mod status;
 pub mod storage;
+pub mod tare;
 #[cfg(feature = "testbed")]
 pub mod testbed;
 pub mod types;

@@ -58,6 +58,9 @@ pub enum AhpfCode {
     PseudoinverseFailed = 28,
     /// The law produced a non-finite value; nothing was committed.
     NonFiniteOutput = 29,
+    /// `ahpf_tare_begin`: the configuration has no tare plan or does not identify the
+    /// payload (`arg` = `AHPF_ARG_CONTROLLER`).
+    TareNotConfigured = 30,
 }
 
 /// Which argument of the call was bad.
@@ -86,6 +89,8 @@ pub enum AhpfArg {
     Diagnostics = 9,
     /// The pointer-to-handle output (`out`).
     Out = 10,
+    /// The tare maneuver's start pose (`ahpf_tare_begin`).
+    Start = 11,
 }
 
 /// Which field of a measurement or reference was bad.
@@ -304,7 +309,7 @@ pub fn config_field(name: &str) -> &'static CStr {
 }
 
 /// Every code with its C name, in declaration order.
-const CODE_NAMES: [(AhpfCode, &CStr); 22] = [
+const CODE_NAMES: [(AhpfCode, &CStr); 23] = [
     (AhpfCode::Ok, c"AHPF_CODE_OK"),
     (AhpfCode::NullPointer, c"AHPF_CODE_NULL_POINTER"),
     (AhpfCode::Misaligned, c"AHPF_CODE_MISALIGNED"),
@@ -333,9 +338,13 @@ const CODE_NAMES: [(AhpfCode, &CStr); 22] = [
         c"AHPF_CODE_PSEUDOINVERSE_FAILED",
     ),
     (AhpfCode::NonFiniteOutput, c"AHPF_CODE_NON_FINITE_OUTPUT"),
+    (
+        AhpfCode::TareNotConfigured,
+        c"AHPF_CODE_TARE_NOT_CONFIGURED",
+    ),
 ];
 
-const ARG_NAMES: [&CStr; 11] = [
+const ARG_NAMES: [&CStr; 12] = [
     c"AHPF_ARG_NONE",
     c"AHPF_ARG_STORAGE",
     c"AHPF_ARG_SPEC",
@@ -347,6 +356,7 @@ const ARG_NAMES: [&CStr; 11] = [
     c"AHPF_ARG_COMMAND",
     c"AHPF_ARG_DIAGNOSTICS",
     c"AHPF_ARG_OUT",
+    c"AHPF_ARG_START",
 ];
 
 const INPUT_NAMES: [&CStr; 12] = [

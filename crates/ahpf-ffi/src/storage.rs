@@ -44,7 +44,7 @@ pub const AHPF_REFERENCE_SIZE: usize = 136;
 /// `sizeof(AhpfCommand)`.
 pub const AHPF_COMMAND_SIZE: usize = 56;
 /// `sizeof(AhpfDiagnostics)`.
-pub const AHPF_DIAGNOSTICS_SIZE: usize = 312;
+pub const AHPF_DIAGNOSTICS_SIZE: usize = 320;
 /// `sizeof(AhpfF32ConfigSpec)`.
 pub const AHPF_F32_CONFIG_SPEC_SIZE: usize = 84;
 /// `sizeof(AhpfF32Measurement)`.
@@ -54,7 +54,7 @@ pub const AHPF_F32_REFERENCE_SIZE: usize = 68;
 /// `sizeof(AhpfF32Command)`.
 pub const AHPF_F32_COMMAND_SIZE: usize = 32;
 /// `sizeof(AhpfF32Diagnostics)`.
-pub const AHPF_F32_DIAGNOSTICS_SIZE: usize = 160;
+pub const AHPF_F32_DIAGNOSTICS_SIZE: usize = 164;
 
 /// Storage for one `f64` controller, with the size and alignment it needs.
 #[repr(C)]

@@ -333,6 +333,10 @@ pub struct AhpfDiagnosticsOf<T> {
     pub in_contact: bool,
     /// Whether the contact-force terms acted this step.
     pub force_terms_active: bool,
+    /// Whether this step ran the tare maneuver (`ahpf_tare_begin`).
+    pub tare_active: bool,
+    /// Time left of the tare maneuver after this step, s (0 when it ended or none ran).
+    pub tare_remaining_s: T,
 }
 
 fn v3<T: Real>(a: &[T; 3]) -> Vector3<T> {
@@ -451,6 +455,8 @@ impl<T: Real> AhpfDiagnosticsOf<T> {
             at_bound,
             in_contact: d.in_contact,
             force_terms_active: d.force_terms_active,
+            tare_active: d.tare.active,
+            tare_remaining_s: d.tare.remaining_s,
         }
     }
 }

@@ -35,7 +35,7 @@ fn names_are_distinct_and_unknown_values_named() {
             names.push(n);
         }
     }
-    assert_eq!(names.len(), 22);
+    assert_eq!(names.len(), 23);
     // SAFETY: as above.
     let name = |p| unsafe { CStr::from_ptr(p) }.to_str().unwrap_or("");
     assert_eq!(name(ahpf_code_name(20)), "AHPF_CODE_NON_FINITE");

@@ -15,3 +15,4 @@ mod errors;
 mod fuzz;
 mod header;
 mod support;
+mod tare;
