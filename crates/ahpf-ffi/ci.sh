@@ -39,6 +39,15 @@ RUSTDOCFLAGS="-D warnings" cargo doc --locked --no-deps
 step "ahpf-ffi: tests (header up to date, error paths, ABI = Rust API bit for bit, random inputs)"
 cargo test --locked
 
+# gcc comes with any Rust setup (the linker); g++ may not: installed like the MCU packages.
+if ! command -v g++ >/dev/null 2>&1; then
+  step "installing g++ (apt)"
+  sudo=()
+  [ "$(id -u)" -eq 0 ] || sudo=(sudo -n)
+  "${sudo[@]}" apt-get update -q </dev/null
+  DEBIAN_FRONTEND=noninteractive "${sudo[@]}" apt-get install -y -q --no-install-recommends g++ </dev/null
+fi
+
 step "ahpf-ffi: the staticlib, and the header alone as C11 and C++17 (-pedantic)"
 # The staticlib alone (`cargo rustc --crate-type staticlib`): compiled together with the rlib
 # and cdylib crate types, LTO keeps every Rust symbol and the step costs more (+820
