@@ -4,7 +4,7 @@
 //!
 //! - [`plant`]: a rigid-body plant of the paper system (two 3R arms welded to one object, the
 //!   tip on scenario S2's sloped ceiling through a penalty contact), always in `f64`;
-//! - [`run`]: 10 000 AHPF cycles (10 s at 1 kHz) against it with pass bars ([`BARS`]) and a
+//! - [`run`]: 10 000 AHPF cycles (10 s at 1 kHz) against it with pass bars ([`LOOP_BARS`]) and a
 //!   printed report, generic over the controller's scalar type;
 //! - [`Board`]: the little a target must provide: print a line, and call one control step
 //!   while measuring its stack (and, where the target can count them, its instructions).
@@ -20,6 +20,7 @@ pub mod plant;
 use core::fmt;
 
 use ahpf_core::config::Bounds;
+use ahpf_core::scenario::{Rms, Window};
 use ahpf_core::{
     Command, ConfigBuilder, Controller, Gains, Measurement, Reference, Scheme, State, StepError,
 };
@@ -32,8 +33,9 @@ use plant::{
 
 /// Control cycles per run: 10 s at 1 kHz.
 pub const CYCLES: usize = 10_000;
-/// Metrics are taken over t ∈ [5, 10] s (`docs/system.md#scenarios`).
-pub const METRICS_FROM: usize = 5_000;
+/// Metrics are taken over t ∈ [5, 10] s (`docs/system.md#scenarios`): the scenarios' metric
+/// window, [`Window::METRICS`].
+pub const METRICS_WINDOW: Window = Window::METRICS;
 
 /// Every check passed.
 pub const EXIT_OK: i32 = 0;
@@ -46,10 +48,15 @@ pub const EXIT_PLANT: i32 = 3;
 /// The configuration was rejected.
 pub const EXIT_CONFIG: i32 = 4;
 
-/// Pass bars: loose enough for `f32` and for tuning changes of the core, tight enough to
-/// catch a law that no longer tracks (measured values are printed next to them).
+/// Pass bars of this loop: loose enough for `f32` and for tuning changes of the core, tight
+/// enough to catch a law that no longer tracks (measured values are printed next to them).
+///
+/// A set of its own, not the simulator's acceptance bars (`ahpf_sim::bars::Bars`): those
+/// judge the rapier2d plant's `Metrics` at `f64` against the scenario's tight figures; these
+/// judge this plant's 10 000-cycle loop for every scalar type and target, with limits on what
+/// the simulator does not measure (tangential and normal maxima, the step's stack).
 #[derive(Clone, Copy, Debug)]
-pub struct Bars {
+pub struct LoopBars {
     /// Tangential tip error RMS over t ∈ [5, 10] s, mm (typical 0.1–0.5).
     pub tangential_rms_mm: f64,
     /// Tangential tip error max over t ∈ [5, 10] s, mm.
@@ -69,7 +76,7 @@ pub struct Bars {
 }
 
 /// The bars every target must meet (the stack bar is 64 KiB in debug builds, 16 KiB else).
-pub const BARS: Bars = Bars {
+pub const LOOP_BARS: LoopBars = LoopBars {
     tangential_rms_mm: 2.0,
     tangential_max_mm: 5.0,
     normal_max_mm: 3.0,
@@ -224,38 +231,12 @@ fn estimates_within<T: RealField + Copy>(ctrl: &Controller<T>, s: &State<T>) -> 
         && within(&b.theta_fi, &e.theta_fi)
 }
 
-fn sqrt(x: f64) -> f64 {
-    <f64 as nalgebra::ComplexField>::sqrt(x)
-}
-
-struct Rms {
-    sum: f64,
-    n: usize,
-}
-
-impl Rms {
-    const fn new() -> Self {
-        Self { sum: 0.0, n: 0 }
-    }
-    fn add(&mut self, x: f64) {
-        self.sum += x * x;
-        self.n += 1;
-    }
-    fn get(&self) -> f64 {
-        if self.n == 0 {
-            0.0
-        } else {
-            sqrt(self.sum / self.n as f64)
-        }
-    }
-}
-
 /// One 10 s closed-loop run of S2 with `Controller<T>` (`ConfigBuilder::paper(Scheme::Ahpf)`
 /// with `Gains::tuned()`), every line printed on `board` prefixed by `name`.
 ///
 /// Checks: every step committed; every torque finite and within `tau_max`; every estimate
 /// inside its projection bounds after every step; the tip never lost contact; the tracking,
-/// force, identification and stack bars of [`BARS`].
+/// force, identification and stack bars of [`LOOP_BARS`].
 pub fn run<T: RealField + Copy, B: Board>(board: &mut B, name: &str) -> Result<Summary, Failure> {
     let cfg = match ConfigBuilder::<T>::paper(Scheme::Ahpf)
         .gains(Gains::tuned())
@@ -299,8 +280,9 @@ pub fn run<T: RealField + Copy, B: Board>(board: &mut B, name: &str) -> Result<S
 
     let mut mass_rls_kg = T::from_subset(&f64::NAN);
     for k in 0..CYCLES {
+        let t = plant.time_s();
         let m64 = plant.measurement();
-        let r64 = s2_reference(plant.time_s());
+        let r64 = s2_reference(t);
         let m = measurement_as::<T>(&m64);
         let r = reference_as::<T>(&r64);
         let args = StepArgs {
@@ -370,7 +352,7 @@ pub fn run<T: RealField + Copy, B: Board>(board: &mut B, name: &str) -> Result<S
         if plant.contact_force_n() <= 0.0 {
             out_of_contact += 1;
         }
-        if k >= METRICS_FROM {
+        if METRICS_WINDOW.contains(t) {
             // Errors of the pose the step just acted on.
             let e = r64.x_td - m64.x_t;
             let e2 = nalgebra::Vector2::new(e.x, e.y);
@@ -398,10 +380,10 @@ pub fn run<T: RealField + Copy, B: Board>(board: &mut B, name: &str) -> Result<S
         "{name}: t in [5,10] s: tangential err rms {:.3} mm (max {tangential_max:.3}), \
          normal err max {normal_max:.3} mm, heading rms {:.3} mrad, contact force err rms {:.3} N, \
          squeeze err rms {:.3} N; mass {mass:.4} kg",
-        tangential.get(),
-        heading.get(),
-        contact.get(),
-        squeeze.get()
+        tangential.get().unwrap_or(0.0),
+        heading.get().unwrap_or(0.0),
+        contact.get().unwrap_or(0.0),
+        squeeze.get().unwrap_or(0.0)
     );
     say!(
         board,
@@ -447,25 +429,28 @@ pub fn run<T: RealField + Copy, B: Board>(board: &mut B, name: &str) -> Result<S
         ),
         (out_of_contact == 0, "tip never lost contact"),
         (
-            tangential.get() <= BARS.tangential_rms_mm,
+            tangential.get().unwrap_or(0.0) <= LOOP_BARS.tangential_rms_mm,
             "tangential error rms",
         ),
         (
-            tangential_max <= BARS.tangential_max_mm,
+            tangential_max <= LOOP_BARS.tangential_max_mm,
             "tangential error max",
         ),
-        (normal_max <= BARS.normal_max_mm, "normal error max"),
-        (heading.get() <= BARS.heading_rms_mrad, "heading error rms"),
+        (normal_max <= LOOP_BARS.normal_max_mm, "normal error max"),
         (
-            contact.get() <= BARS.contact_force_rms_n,
+            heading.get().unwrap_or(0.0) <= LOOP_BARS.heading_rms_mrad,
+            "heading error rms",
+        ),
+        (
+            contact.get().unwrap_or(0.0) <= LOOP_BARS.contact_force_rms_n,
             "contact force error rms",
         ),
         (
-            squeeze.get() <= BARS.squeeze_rms_n,
+            squeeze.get().unwrap_or(0.0) <= LOOP_BARS.squeeze_rms_n,
             "squeeze force error rms",
         ),
-        (mass_err <= BARS.mass_rel_err, "identified mass"),
-        (stack_max <= BARS.stack_bytes, "stack high-water mark"),
+        (mass_err <= LOOP_BARS.mass_rel_err, "identified mass"),
+        (stack_max <= LOOP_BARS.stack_bytes, "stack high-water mark"),
     ];
     for (pass, what) in checks {
         if !pass {

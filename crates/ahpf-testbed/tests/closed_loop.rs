@@ -1,7 +1,7 @@
 //! The checked S2 loop on the host: both scalar types pass every check, and a board that
 //! reports a step deeper than the stack bar makes the run fail (the checks can fail).
 
-use ahpf_testbed::{BARS, Board, CYCLES, EXIT_CHECK, EXIT_OK, Usage, exit_code, run};
+use ahpf_testbed::{Board, CYCLES, EXIT_CHECK, EXIT_OK, LOOP_BARS, Usage, exit_code, run};
 use std::fmt::Write as _;
 
 /// Prints into a string; reports `stack` bytes of stack per step and 1000 instructions, or
@@ -65,7 +65,7 @@ fn s2_loop_passes_in_f64_and_f32() {
 
 #[test]
 fn a_step_over_the_stack_bar_fails_the_run() {
-    let mut b = host(BARS.stack_bytes + 8);
+    let mut b = host(LOOP_BARS.stack_bytes + 8);
     let r = run::<f64, _>(&mut b, "host");
     assert_eq!(exit_code(&r), EXIT_CHECK, "{}", b.out);
     assert!(b.out.contains("FAILED: stack high-water mark"), "{}", b.out);
