@@ -258,6 +258,20 @@ class Controller:
         dt: float = 0.001,
     ) -> float:
         """Mean ns per Rust step over ``n`` calls with these inputs (benchmarking only)."""
+    def begin_tare(self, start: Optional[_ArrayLike] = None) -> None:
+        """Run the tare maneuver before the task, about ``start`` (``None``: the first tare
+        step's ``x_td``); raises ``ValueError`` if the controller has no tare."""
+    def end_tare(self) -> None:
+        """Leave the tare at once."""
+    @property
+    def tare_active(self) -> bool:
+        """Whether the next ``step`` runs the tare maneuver."""
+    @property
+    def tare_remaining_s(self) -> float:
+        """Time left of the tare maneuver, s."""
+    @property
+    def tare_duration_s(self) -> Optional[float]:
+        """Length of the controller's tare maneuver, s (``None``: none)."""
     def reset(self) -> None:
         """Back to the initial state."""
     def estimates(self) -> Dict[str, Any]:

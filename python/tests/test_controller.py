@@ -428,6 +428,38 @@ def test_arbitrary_finite_inputs_give_torques_or_a_step_error(inputs, name, valu
 # --------------------------------------------------------------------------- closed loop
 
 
+def test_the_controller_runs_its_tare_then_the_task(inputs):
+    """``begin_tare`` makes the next steps track the controller's own tare maneuver (one
+    implementation, the core's) for its duration; a rejected step does not advance it; the
+    paper law, which identifies nothing, has none."""
+    c = fresh()
+    duration = c.tare_duration_s
+    assert duration is not None and duration > 1.0
+    assert not c.tare_active and c.tare_remaining_s == 0.0
+    c.begin_tare(start=inputs["x_td"])
+    assert c.tare_active
+    dt = 0.001
+    c.step(**dict(inputs, dt=dt))
+    left = c.tare_remaining_s
+    assert abs(left - (duration - dt)) < 1e-12
+    bad = dict(inputs, dt=dt, q=np.full(6, np.nan))
+    with pytest.raises(ahpf.StepError):
+        c.step(**bad)
+    assert c.tare_remaining_s == left, "a rejected step leaves the tare where it was"
+    steps = 1
+    while c.tare_active:
+        c.step(**dict(inputs, dt=dt))
+        steps += 1
+        assert steps <= 2 * round(duration / dt)
+    assert steps == round(duration / dt)
+    c.end_tare()
+    assert not c.tare_active
+    with pytest.raises(ValueError, match="tare"):
+        ahpf.Controller("ahpf", gains="paper").begin_tare()
+    with pytest.raises(ValueError, match="start"):
+        c.begin_tare(start=[0.0, np.nan, 0.0])
+
+
 def test_tare_runs_before_the_scenario_clock():
     """The default law's simulator runs the tare maneuver first: the first sample is still at
     t = 0 on the scenario's clock, with the plant back at rest at its start pose."""

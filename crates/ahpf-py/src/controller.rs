@@ -287,6 +287,48 @@ impl Controller {
         Ok(start.elapsed().as_nanos() as f64 / n as f64)
     }
 
+    /// Runs the tare maneuver before the task (the default law's payload identification
+    /// needs it to tell the F/T biases from the payload): the next ``step`` calls track the
+    /// maneuver about ``start`` (``(x, y, θ)``, m, m, rad; ``None``: the first tare step's
+    /// ``x_td``) with the task's force set points and surface, whatever pose they are given,
+    /// for ``tare_duration_s``; then the task's reference acts again. ``tare_active`` tells
+    /// when it is over. Raises ``ValueError`` if the controller has no tare (``paper``, CHPF).
+    #[pyo3(signature = (start=None))]
+    fn begin_tare(&mut self, start: Option<&Bound<'_, PyAny>>) -> PyResult<()> {
+        let start = start
+            .map(|s| args::floats::<3>(s, "start", &[3]).map(v3))
+            .transpose()?;
+        self.ctrl
+            .begin_tare(&mut self.state, start.as_ref())
+            .map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
+    /// Leaves the tare at once (the task's reference acts from the next step).
+    fn end_tare(&mut self) {
+        self.ctrl.end_tare(&mut self.state);
+    }
+
+    /// Whether the next ``step`` runs the tare maneuver.
+    #[getter]
+    fn tare_active(&self) -> bool {
+        self.state.tare().is_some()
+    }
+
+    /// Time left of the tare maneuver, s (0 when none is running).
+    #[getter]
+    fn tare_remaining_s(&self) -> f64 {
+        match (self.state.tare(), self.ctrl.tare_plan()) {
+            (Some(p), Some(plan)) => plan.duration_s - p.elapsed_s,
+            _ => 0.0,
+        }
+    }
+
+    /// Length of the controller's tare maneuver, s (``None``: it has none).
+    #[getter]
+    fn tare_duration_s(&self) -> Option<f64> {
+        self.ctrl.tare_plan().map(|p| p.duration_s)
+    }
+
     /// Back to the initial state (every estimate at its initial value).
     fn reset(&mut self) {
         self.state = self.ctrl.initial_state();

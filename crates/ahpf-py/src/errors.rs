@@ -90,7 +90,9 @@ pub fn run_error(e: &RunError) -> PyErr {
             PyValueError::new_err(format!("invalid controller configuration: {c}"))
         }
         RunError::Sim(s) => sim_error(s),
-        RunError::Unrecorded(_) | RunError::Sink(_) => SimulationError::new_err(e.to_string()),
+        RunError::Unrecorded(_) | RunError::Sink(_) | RunError::Tare(_) => {
+            SimulationError::new_err(e.to_string())
+        }
     }
 }
 
