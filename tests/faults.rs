@@ -11,6 +11,7 @@ use std::sync::OnceLock;
 
 use ahpf::core::config::ParamBounds;
 use ahpf::core::error::StepError;
+use ahpf::sim::metrics::{Rms, Window, Windowed, WindowedErrors};
 use ahpf::sim::runner::{Preset, Retraction, RunOptions, RunResult, Scheme, Simulation};
 use ahpf::sim::scenario::{OffsetStart, ScenarioId};
 use ahpf::sim::sensors::SensorConfig;
@@ -157,26 +158,32 @@ fn torques_finite_and_limited(tr: &Trace, tau_max: f64) -> Result<(), String> {
     Ok(())
 }
 
-/// RMS of `f(k)` over the samples with `t ∈ [t0, t1]`.
+/// RMS of `f(k)` over the samples with `t ∈ [t0, t1]` (for errors the metrics do not
+/// define; theirs come from [`windowed`]).
 fn window_rms(tr: &Trace, t0: f64, t1: f64, f: impl Fn(usize) -> f64) -> f64 {
-    let (mut s, mut n) = (0.0, 0usize);
+    let w = Window::new(t0, t1);
+    let mut r = Rms::new();
     for (k, t) in tr.t_s.iter().enumerate() {
-        if *t >= t0 - 1e-9 && *t <= t1 + 1e-9 {
-            let v = f(k);
-            s += v * v;
-            n += 1;
+        if w.contains(*t) {
+            r.add(f(k));
         }
     }
-    assert!(n > 0, "empty window [{t0}, {t1}]");
-    (s / n as f64).sqrt()
+    r.get()
+        .unwrap_or_else(|| panic!("empty window [{t0}, {t1}]"))
+}
+
+/// The metrics' windowed errors of a run over `t ∈ [t0, t1]`.
+fn windowed(tr: &Trace, id: ScenarioId, t0: f64, t1: f64) -> WindowedErrors {
+    Windowed::of(tr, Window::new(t0, t1), id.has_contact())
 }
 
 /// Largest `|f(k)|` over the samples with `t ∈ [t0, t1]`.
 fn window_max(tr: &Trace, t0: f64, t1: f64, f: impl Fn(usize) -> f64) -> f64 {
+    let w = Window::new(t0, t1);
     tr.t_s
         .iter()
         .enumerate()
-        .filter(|(_, t)| **t >= t0 - 1e-9 && **t <= t1 + 1e-9)
+        .filter(|(_, t)| w.contains(**t))
         .map(|(k, _)| f(k).abs())
         .fold(0.0, f64::max)
 }
@@ -463,16 +470,21 @@ fn a_50_ms_vision_dropout_in_s2_keeps_contact_and_the_errors_recover() {
         "{label}: lost contact"
     );
     type Err = fn(&Trace, usize) -> f64;
-    let errs: [(&str, Err, f64); 3] = [
-        ("tip mm", tip_err_mm, 0.1),
-        ("contact N", contact_err, 0.5),
-        ("internal N", internal_err, 0.5),
+    type Rms = fn(&WindowedErrors) -> Option<f64>;
+    let errs: [(&str, Err, Rms, f64); 3] = [
+        ("tip mm", tip_err_mm, |w| w.tip_rms_mm, 0.1),
+        ("contact N", contact_err, |w| w.contact_force_rms_n, 0.5),
+        ("internal N", internal_err, |w| w.internal_force_rms_n, 0.5),
     ];
-    for (what, f, slack) in errs {
+    let (w, w_nom) = (
+        windowed(tr, ScenarioId::S2, 5.5, 10.0),
+        windowed(nt, ScenarioId::S2, 5.5, 10.0),
+    );
+    for (what, f, rms, slack) in errs {
         let during = window_max(tr, 5.0, 5.5, |k| f(tr, k));
         let during_nom = window_max(nt, 5.0, 5.5, |k| f(nt, k));
-        let after = window_rms(tr, 5.5, 10.0, |k| f(tr, k));
-        let after_nom = window_rms(nt, 5.5, 10.0, |k| f(nt, k));
+        let after = rms(&w).expect("samples after the dropout");
+        let after_nom = rms(&w_nom).expect("nominal samples");
         println!(
             "{label}: {what}: max over [5, 5.5] {during:.4} (nominal {during_nom:.4}), \
              RMS over [5.5, 10] {after:.4} (nominal {after_nom:.4})"

@@ -125,8 +125,11 @@ fn every_run_is_finite_fault_free_and_keeps_the_chain_closed_within_0_1_mm() {
         assert!(r.fault.is_none(), "{k:?}: {:?}", r.fault);
         assert!(r.extra.all_finite, "{k:?}");
         assert_eq!(r.trace.len(), 10_000, "{k:?}");
+        let bar = Bars::baseline()
+            .limit(k.0, "chain_violation_mm")
+            .expect("the baseline chain bar");
         assert!(
-            m(r.metrics.chain_violation_mm, "chain") <= 0.1,
+            m(r.metrics.chain_violation_mm, "chain") <= bar,
             "{k:?}: {:?}",
             r.metrics
         );
@@ -227,7 +230,10 @@ fn full_wrench_s1_tip_within_0_05_mm_at_the_default_plant_resolution() {
         .run(None)
         .expect("run");
     assert!(r.fault.is_none(), "{:?}", r.fault);
-    assert!(m(r.metrics.tip_rms_mm, "tip") <= 0.05, "{:?}", r.metrics);
+    let bar = Bars::full_wrench()
+        .limit(ScenarioId::S1, "tip_rms_mm")
+        .expect("the full-wrench S1 tip bar");
+    assert!(m(r.metrics.tip_rms_mm, "tip") <= bar, "{:?}", r.metrics);
 }
 
 /// Regression: under the paper's law the two internal moments are uncontrolled and the

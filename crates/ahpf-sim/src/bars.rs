@@ -8,6 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
+pub use crate::metrics::METRIC_KEYS;
 use crate::metrics::Metrics;
 use crate::runner::RunResult;
 use crate::scenario::ScenarioId;
@@ -216,6 +217,14 @@ impl Bars {
             .collect()
     }
 
+    /// The limit of the bar on `metric` (a JSON key) that applies to `id`, if there is one.
+    pub fn limit(&self, id: ScenarioId, metric: &str) -> Option<f64> {
+        self.bars
+            .iter()
+            .find(|b| b.metric == metric && b.applies.to(id))
+            .map(|b| b.max)
+    }
+
     /// Every bar the metrics of one run miss (empty: all met). The scenario comes from
     /// `m.scenario`; an unknown scenario name is itself a failure.
     pub fn judge(&self, m: &Metrics) -> Vec<Failure> {
@@ -277,48 +286,10 @@ impl Bars {
     }
 }
 
-/// The metric keys a bar may name: the numeric [`Metrics`] fields but the wall time.
-pub const METRIC_KEYS: [&str; 16] = [
-    "tip_rms_mm",
-    "tip_max_mm",
-    "tip_tan_rms_mm",
-    "tip_norm_rms_mm",
-    "heading_rms_mrad",
-    "internal_force_rms_n",
-    "internal_other_rms",
-    "contact_force_rms_n",
-    "contact_estimate_rms_n",
-    "com_error_mm",
-    "com_rls_error_mm",
-    "mass_rls_error_pct",
-    "peak_torque_nm",
-    "chain_violation_mm",
-    "time_out_of_contact_s",
-    "estimates_at_bound_s",
-];
-
 /// The value of the metric with JSON key `key`: `None` for an unknown key, `Some(None)` for a
-/// metric that does not apply to the run.
+/// metric that does not apply to the run ([`Metrics::get`]).
 pub fn metric(m: &Metrics, key: &str) -> Option<Option<f64>> {
-    Some(match key {
-        "tip_rms_mm" => m.tip_rms_mm,
-        "tip_max_mm" => m.tip_max_mm,
-        "tip_tan_rms_mm" => m.tip_tan_rms_mm,
-        "tip_norm_rms_mm" => m.tip_norm_rms_mm,
-        "heading_rms_mrad" => m.heading_rms_mrad,
-        "internal_force_rms_n" => m.internal_force_rms_n,
-        "internal_other_rms" => m.internal_other_rms,
-        "contact_force_rms_n" => m.contact_force_rms_n,
-        "contact_estimate_rms_n" => m.contact_estimate_rms_n,
-        "com_error_mm" => m.com_error_mm,
-        "com_rls_error_mm" => m.com_rls_error_mm,
-        "mass_rls_error_pct" => m.mass_rls_error_pct,
-        "peak_torque_nm" => m.peak_torque_nm,
-        "chain_violation_mm" => m.chain_violation_mm,
-        "time_out_of_contact_s" => m.time_out_of_contact_s,
-        "estimates_at_bound_s" => m.estimates_at_bound_s,
-        _ => return None,
-    })
+    m.get(key)
 }
 
 #[cfg(test)]
@@ -398,5 +369,14 @@ mod tests {
             assert!(metric(&s2(0.1), k).is_some(), "{k}");
         }
         assert!(metric(&s2(0.1), "nope").is_none());
+        assert!(metric(&s2(0.1), "wall_s").is_none());
+        assert_eq!(
+            Bars::full_wrench().limit(ScenarioId::S1, "tip_rms_mm"),
+            Some(0.05)
+        );
+        assert_eq!(
+            Bars::full_wrench().limit(ScenarioId::S2, "tip_rms_mm"),
+            None
+        );
     }
 }

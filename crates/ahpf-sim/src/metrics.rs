@@ -1,61 +1,101 @@
 //! The metrics of `docs/system.md` (§5), computed from a [`Trace`] against the simulator's ground
 //! truth, never against the controller's own estimates.
 //!
-//! Window `[5, 10]` s for the tracking and force errors; estimates at the last sample (10 s);
-//! peak torque and chain violation over the whole run; time out of contact after the first
-//! contact over the whole run.
+//! The tracking and force errors over a time [`Window`] (default [`Window::METRICS`],
+//! `[5, 10]` s), accumulated sample by sample by [`Windowed`], so a stored trace
+//! ([`compute`], [`Windowed::of`]) and a stream of samples (the soak) measure alike; estimates
+//! at the last sample (10 s); peak torque and chain violation over the whole run; time out of
+//! contact after the first contact over the whole run.
+//!
+//! The metric fields are listed once, in [`Metrics`]'s definition below: that list makes the
+//! struct (its JSON keys), [`METRIC_KEYS`], [`Metrics::get`] by key and the labels of
+//! [`Metrics::table`] and [`Metrics::columns`].
 
 use serde::{Deserialize, Serialize};
 
+pub use ahpf_core::scenario::{Rms, Window};
+
 use crate::scenario::ScenarioId;
-use crate::trace::Trace;
+use crate::trace::{Sample, Trace};
 
-/// Start and end of the metric window, s.
-pub const WINDOW_S: (f64, f64) = (5.0, 10.0);
+/// Start and end of the default metric window, s ([`Window::METRICS`]).
+pub const WINDOW_S: (f64, f64) = (Window::METRICS.from_s, Window::METRICS.to_s);
 
-/// One run's metrics. JSON keys exactly as `ahpf-sim run --json` prints them; `None` (null)
-/// where a metric does not apply.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Metrics {
-    /// `S1`, `S2` or `S3`.
-    pub scenario: String,
-    /// `ahpf` or `chpf`.
-    pub controller: String,
+/// Defines [`Metrics`] from one list of its numeric fields: each with its doc comment, its
+/// label in the one-run [`Metrics::table`] and its header in the several-run
+/// [`Metrics::columns`] / [`markdown_table`]. Also makes [`METRIC_KEYS`] and
+/// [`Metrics::get`].
+macro_rules! metrics {
+    ($($(#[doc = $doc:literal])* $name:ident: $label:literal, $header:literal;)*) => {
+        /// One run's metrics. JSON keys exactly as `ahpf-sim run --json` prints them; `None`
+        /// (null) where a metric does not apply.
+        #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+        pub struct Metrics {
+            /// `S1`, `S2` or `S3`.
+            pub scenario: String,
+            /// `ahpf` or `chpf`.
+            pub controller: String,
+            $($(#[doc = $doc])* pub $name: Option<f64>,)*
+            /// Wall-clock time of the run, s.
+            pub wall_s: Option<f64>,
+        }
+
+        /// The metric keys (JSON keys) a bar may name: the numeric [`Metrics`] fields but the
+        /// wall time, in order.
+        pub const METRIC_KEYS: &[&str] = &[$(stringify!($name)),*];
+
+        impl Metrics {
+            /// The value of the metric with JSON key `key`: `None` for an unknown key (or
+            /// `wall_s`), `Some(None)` for a metric that does not apply to the run.
+            pub fn get(&self, key: &str) -> Option<Option<f64>> {
+                match key {
+                    $(stringify!($name) => Some(self.$name),)*
+                    _ => None,
+                }
+            }
+
+            /// (table label, column header, value) of every metric, in order.
+            fn labelled(&self) -> Vec<(&'static str, &'static str, Option<f64>)> {
+                vec![$(($label, $header, self.$name)),*]
+            }
+        }
+    };
+}
+
+metrics! {
     /// Tip position error RMS, mm.
-    pub tip_rms_mm: Option<f64>,
+    tip_rms_mm: "tip RMS (mm)", "tip RMS mm";
     /// Tip position error max, mm.
-    pub tip_max_mm: Option<f64>,
+    tip_max_mm: "tip max (mm)", "tip max mm";
     /// Tangential tip error RMS in contact scenarios, mm.
-    pub tip_tan_rms_mm: Option<f64>,
+    tip_tan_rms_mm: "tip tangential RMS (mm)", "tan RMS mm";
     /// Normal tip error RMS in contact scenarios, mm.
-    pub tip_norm_rms_mm: Option<f64>,
+    tip_norm_rms_mm: "tip normal RMS (mm)", "norm RMS mm";
     /// Heading error RMS, mrad.
-    pub heading_rms_mrad: Option<f64>,
+    heading_rms_mrad: "heading RMS (mrad)", "heading mrad";
     /// Internal force error RMS `λ_Id − λ_I,true`, N.
-    pub internal_force_rms_n: Option<f64>,
+    internal_force_rms_n: "internal force RMS error (N)", "λ_I RMS N";
     /// RMS norm of the uncontrolled internal wrench (two internal moments), mixed N / N·m.
-    pub internal_other_rms: Option<f64>,
+    internal_other_rms: "internal other RMS (N, N·m)", "other int.";
     /// Contact force error RMS `λ_td − λ_t,true`, N.
-    pub contact_force_rms_n: Option<f64>,
+    contact_force_rms_n: "contact force RMS error (N)", "λ_t RMS N";
     /// Contact estimator error RMS `λ̂_t − λ_t,true`, N.
-    pub contact_estimate_rms_n: Option<f64>,
+    contact_estimate_rms_n: "contact estimate RMS error (N)", "λ̂_t err N";
     /// Distance of the eq. 19 COM estimate from the true COM at the end, mm.
-    pub com_error_mm: Option<f64>,
+    com_error_mm: "COM eq. 19 error at 10 s (mm)", "COM19 mm";
     /// Distance of the RLS COM from the true COM at the end, mm (AHPF).
-    pub com_rls_error_mm: Option<f64>,
+    com_rls_error_mm: "COM RLS error at 10 s (mm)", "COM RLS mm";
     /// RLS mass error at the end, % of the true mass (AHPF).
-    pub mass_rls_error_pct: Option<f64>,
+    mass_rls_error_pct: "mass RLS error at 10 s (%)", "mass %";
     /// Largest |τ| over the run, N·m.
-    pub peak_torque_nm: Option<f64>,
+    peak_torque_nm: "peak |τ| (N·m)", "peak τ N·m";
     /// Largest closed-chain constraint violation over the run, mm.
-    pub chain_violation_mm: Option<f64>,
+    chain_violation_mm: "chain violation max (mm)", "chain mm";
     /// Time without contact after the first contact, s (contact scenarios).
-    pub time_out_of_contact_s: Option<f64>,
+    time_out_of_contact_s: "time out of contact (s)", "no-contact s";
     /// Time any adaptive or identified estimate sat at a projection bound after t = 1 s, s
     /// (`None` when nothing adapts). "Bounded" is then not true merely by construction.
-    pub estimates_at_bound_s: Option<f64>,
-    /// Wall-clock time of the run, s.
-    pub wall_s: Option<f64>,
+    estimates_at_bound_s: "estimates at a bound after 1 s (s)", "at bound s";
 }
 
 /// Extra results that the JSON line does not carry.
@@ -67,15 +107,6 @@ pub struct ExtraMetrics {
     pub all_finite: bool,
 }
 
-fn rms(v: impl Iterator<Item = f64>) -> Option<f64> {
-    let (mut s, mut n) = (0.0, 0usize);
-    for x in v {
-        s += x * x;
-        n += 1;
-    }
-    (n > 0).then(|| (s / n as f64).sqrt())
-}
-
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
 }
@@ -85,7 +116,122 @@ fn wrap(a: f64) -> f64 {
     x - std::f64::consts::PI
 }
 
-/// Computes the metrics of a run. `scenario_mass_kg` is the true object mass.
+/// The windowed tracking and force errors of [`Metrics`] (the `*_rms_*`, `tip_max_mm` and
+/// heading fields), accumulated one [`Sample`] at a time over a [`Window`]: from a stored
+/// [`Trace`] ([`Windowed::of`], [`compute`]) or from a stream too long to store (the soak
+/// test).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Windowed {
+    window: Window,
+    contact: bool,
+    tip: Rms,
+    tip_max: Option<f64>,
+    tangential: Rms,
+    normal: Rms,
+    heading: Rms,
+    internal: Rms,
+    other: Rms,
+    contact_force: Rms,
+    contact_estimate: Rms,
+}
+
+/// The errors of [`Windowed`], each `None` when no sample fell in the window (the tangential,
+/// normal and contact ones also in free space).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WindowedErrors {
+    /// [`Metrics::tip_rms_mm`].
+    pub tip_rms_mm: Option<f64>,
+    /// [`Metrics::tip_max_mm`].
+    pub tip_max_mm: Option<f64>,
+    /// [`Metrics::tip_tan_rms_mm`].
+    pub tip_tan_rms_mm: Option<f64>,
+    /// [`Metrics::tip_norm_rms_mm`].
+    pub tip_norm_rms_mm: Option<f64>,
+    /// [`Metrics::heading_rms_mrad`].
+    pub heading_rms_mrad: Option<f64>,
+    /// [`Metrics::internal_force_rms_n`].
+    pub internal_force_rms_n: Option<f64>,
+    /// [`Metrics::internal_other_rms`].
+    pub internal_other_rms: Option<f64>,
+    /// [`Metrics::contact_force_rms_n`].
+    pub contact_force_rms_n: Option<f64>,
+    /// [`Metrics::contact_estimate_rms_n`].
+    pub contact_estimate_rms_n: Option<f64>,
+}
+
+impl Windowed {
+    /// Nothing accumulated yet; `contact`: whether the scenario has a surface (the
+    /// tangential, normal and contact errors are measured only then).
+    pub fn new(window: Window, contact: bool) -> Self {
+        Self {
+            window,
+            contact,
+            tip: Rms::new(),
+            tip_max: None,
+            tangential: Rms::new(),
+            normal: Rms::new(),
+            heading: Rms::new(),
+            internal: Rms::new(),
+            other: Rms::new(),
+            contact_force: Rms::new(),
+            contact_estimate: Rms::new(),
+        }
+    }
+
+    /// Adds one sample; a sample outside the window is ignored.
+    pub fn add(&mut self, s: &Sample) {
+        if !self.window.contains(s.t_s) {
+            return;
+        }
+        let (x, xd, n) = (s.x_t, s.x_td, s.normal);
+        let e = [xd[0] - x[0], xd[1] - x[1]];
+        let tip = (e[0] * e[0] + e[1] * e[1]).sqrt() * 1e3;
+        self.tip.add(tip);
+        self.tip_max = Some(self.tip_max.map_or(tip, |m| m.max(tip)));
+        self.heading.add(wrap(xd[2] - x[2]) * 1e3);
+        self.internal.add(s.lambda_id - s.lambda_i_true);
+        self.other.add(s.internal_other);
+        if self.contact {
+            self.tangential.add((-e[0] * n[1] + e[1] * n[0]) * 1e3);
+            self.normal.add((e[0] * n[0] + e[1] * n[1]) * 1e3);
+            self.contact_force.add(s.lambda_td - s.lambda_t_true);
+            self.contact_estimate.add(s.lambda_t_hat - s.lambda_t_true);
+        }
+    }
+
+    /// The samples that fell in the window so far.
+    pub fn count(&self) -> usize {
+        self.tip.count()
+    }
+
+    /// The errors so far.
+    pub fn errors(&self) -> WindowedErrors {
+        let contact = |r: &Rms| if self.contact { r.get() } else { None };
+        WindowedErrors {
+            tip_rms_mm: self.tip.get(),
+            tip_max_mm: self.tip_max,
+            tip_tan_rms_mm: contact(&self.tangential),
+            tip_norm_rms_mm: contact(&self.normal),
+            heading_rms_mrad: self.heading.get(),
+            internal_force_rms_n: self.internal.get(),
+            internal_other_rms: self.other.get(),
+            contact_force_rms_n: contact(&self.contact_force),
+            contact_estimate_rms_n: contact(&self.contact_estimate),
+        }
+    }
+
+    /// The errors of `trace` over `window`.
+    pub fn of(trace: &Trace, window: Window, contact: bool) -> WindowedErrors {
+        let mut w = Self::new(window, contact);
+        for s in trace.samples() {
+            w.add(&s);
+        }
+        w.errors()
+    }
+}
+
+/// Computes the metrics of a run, the tracking and force errors over [`Window::METRICS`]
+/// ([`Windowed`] measures them over any other window). `true_mass_kg` is the true object mass.
 pub fn compute(
     trace: &Trace,
     scenario: ScenarioId,
@@ -94,58 +240,8 @@ pub fn compute(
     true_mass_kg: f64,
     wall_s: Option<f64>,
 ) -> (Metrics, ExtraMetrics) {
-    let idx: Vec<usize> = (0..trace.len())
-        .filter(|&k| {
-            trace
-                .t_s
-                .get(k)
-                .is_some_and(|t| *t >= WINDOW_S.0 - 1e-9 && *t <= WINDOW_S.1 + 1e-9)
-        })
-        .collect();
     let contact = scenario.has_contact();
-    let err = |k: usize| -> (f64, f64, f64, f64) {
-        let (x, xd, n) = (trace.x_t[k], trace.x_td[k], trace.normal[k]);
-        let e = [xd[0] - x[0], xd[1] - x[1]];
-        let en = e[0] * n[0] + e[1] * n[1];
-        let et = -e[0] * n[1] + e[1] * n[0];
-        (
-            (e[0] * e[0] + e[1] * e[1]).sqrt(),
-            et,
-            en,
-            wrap(xd[2] - x[2]),
-        )
-    };
-    let errs: Vec<(f64, f64, f64, f64)> = idx.iter().map(|&k| err(k)).collect();
-    let tip_rms = rms(errs.iter().map(|e| e.0 * 1e3));
-    let tip_max = errs
-        .iter()
-        .map(|e| e.0 * 1e3)
-        .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))));
-    let (tan, nor) = if contact {
-        (
-            rms(errs.iter().map(|e| e.1 * 1e3)),
-            rms(errs.iter().map(|e| e.2 * 1e3)),
-        )
-    } else {
-        (None, None)
-    };
-    let heading = rms(errs.iter().map(|e| e.3 * 1e3));
-    let internal = rms(idx
-        .iter()
-        .map(|&k| trace.lambda_id[k] - trace.lambda_i_true[k]));
-    let other = rms(idx.iter().map(|&k| trace.internal_other[k]));
-    let (cf, ce) = if contact {
-        (
-            rms(idx
-                .iter()
-                .map(|&k| trace.lambda_td[k] - trace.lambda_t_true[k])),
-            rms(idx
-                .iter()
-                .map(|&k| trace.lambda_t_hat[k] - trace.lambda_t_true[k])),
-        )
-    } else {
-        (None, None)
-    };
+    let w = Windowed::of(trace, Window::METRICS, contact);
     let last = trace.len().checked_sub(1);
     let com_err = last.map(|k| dist(trace.com_eq19[k], trace.com_true[k]) * 1e3);
     let (com_rls, mass_rls) = match (adaptive, last) {
@@ -210,15 +306,15 @@ pub fn compute(
         Metrics {
             scenario: scenario.name().to_string(),
             controller: controller.to_string(),
-            tip_rms_mm: tip_rms,
-            tip_max_mm: tip_max,
-            tip_tan_rms_mm: tan,
-            tip_norm_rms_mm: nor,
-            heading_rms_mrad: heading,
-            internal_force_rms_n: internal,
-            internal_other_rms: other,
-            contact_force_rms_n: cf,
-            contact_estimate_rms_n: ce,
+            tip_rms_mm: w.tip_rms_mm,
+            tip_max_mm: w.tip_max_mm,
+            tip_tan_rms_mm: w.tip_tan_rms_mm,
+            tip_norm_rms_mm: w.tip_norm_rms_mm,
+            heading_rms_mrad: w.heading_rms_mrad,
+            internal_force_rms_n: w.internal_force_rms_n,
+            internal_other_rms: w.internal_other_rms,
+            contact_force_rms_n: w.contact_force_rms_n,
+            contact_estimate_rms_n: w.contact_estimate_rms_n,
             com_error_mm: com_err,
             com_rls_error_mm: com_rls,
             mass_rls_error_pct: mass_rls,
@@ -239,33 +335,9 @@ impl Metrics {
     /// A readable one-run table.
     pub fn table(&self) -> String {
         let f = |v: Option<f64>| v.map_or_else(|| "—".to_string(), |x| format!("{x:.4}"));
-        let rows: [(&str, Option<f64>); 17] = [
-            ("tip RMS (mm)", self.tip_rms_mm),
-            ("tip max (mm)", self.tip_max_mm),
-            ("tip tangential RMS (mm)", self.tip_tan_rms_mm),
-            ("tip normal RMS (mm)", self.tip_norm_rms_mm),
-            ("heading RMS (mrad)", self.heading_rms_mrad),
-            ("internal force RMS error (N)", self.internal_force_rms_n),
-            ("internal other RMS (N, N·m)", self.internal_other_rms),
-            ("contact force RMS error (N)", self.contact_force_rms_n),
-            (
-                "contact estimate RMS error (N)",
-                self.contact_estimate_rms_n,
-            ),
-            ("COM eq. 19 error at 10 s (mm)", self.com_error_mm),
-            ("COM RLS error at 10 s (mm)", self.com_rls_error_mm),
-            ("mass RLS error at 10 s (%)", self.mass_rls_error_pct),
-            ("peak |τ| (N·m)", self.peak_torque_nm),
-            ("chain violation max (mm)", self.chain_violation_mm),
-            ("time out of contact (s)", self.time_out_of_contact_s),
-            (
-                "estimates at a bound after 1 s (s)",
-                self.estimates_at_bound_s,
-            ),
-            ("wall time (s)", self.wall_s),
-        ];
         let mut s = format!("{} / {}\n", self.scenario, self.controller);
-        for (name, v) in rows {
+        let rows = self.labelled().into_iter().map(|(label, _, v)| (label, v));
+        for (name, v) in rows.chain([("wall time (s)", self.wall_s)]) {
             s.push_str(&format!("  {name:<32} {}\n", f(v)));
         }
         s
@@ -273,24 +345,10 @@ impl Metrics {
 
     /// The metric columns of the six-run table, in order: (header, value).
     pub fn columns(&self) -> Vec<(&'static str, Option<f64>)> {
-        vec![
-            ("tip RMS mm", self.tip_rms_mm),
-            ("tip max mm", self.tip_max_mm),
-            ("tan RMS mm", self.tip_tan_rms_mm),
-            ("norm RMS mm", self.tip_norm_rms_mm),
-            ("heading mrad", self.heading_rms_mrad),
-            ("λ_I RMS N", self.internal_force_rms_n),
-            ("other int.", self.internal_other_rms),
-            ("λ_t RMS N", self.contact_force_rms_n),
-            ("λ̂_t err N", self.contact_estimate_rms_n),
-            ("COM19 mm", self.com_error_mm),
-            ("COM RLS mm", self.com_rls_error_mm),
-            ("mass %", self.mass_rls_error_pct),
-            ("peak τ N·m", self.peak_torque_nm),
-            ("chain mm", self.chain_violation_mm),
-            ("no-contact s", self.time_out_of_contact_s),
-            ("at bound s", self.estimates_at_bound_s),
-        ]
+        self.labelled()
+            .into_iter()
+            .map(|(_, header, v)| (header, v))
+            .collect()
     }
 }
 
