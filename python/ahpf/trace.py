@@ -36,6 +36,8 @@ class Trace:
     * ``complete``: False when read from a truncated MCAP file.
     """
 
+    # The columns, for type checkers only: the names, shapes and descriptions are the native
+    # module's (the Rust sample schema), and `tests/test_columns.py` checks this list against it.
     t_s: np.ndarray
     q: np.ndarray
     qd: np.ndarray
@@ -54,6 +56,8 @@ class Trace:
     penetration_m: np.ndarray
     normal: np.ndarray
     in_contact: np.ndarray
+    dl_ft: np.ndarray
+    dl_fi: np.ndarray
     com_true: np.ndarray
     centroid_true: np.ndarray
     com_eq19: np.ndarray
@@ -64,8 +68,6 @@ class Trace:
     theta_jod: np.ndarray
     theta_ft: np.ndarray
     theta_fi: np.ndarray
-    dl_ft: np.ndarray
-    dl_fi: np.ndarray
     chain_violation_m: np.ndarray
     joints_xy: np.ndarray
 

@@ -156,6 +156,42 @@ impl<const N: usize, const M: usize> Shape for [[f64; M]; N] {
     const SHAPE: &'static [usize] = &[N, M];
 }
 
+/// One [`Trace`] column's values, flattened sample after sample (a sample of a field of
+/// shape `[n]` is `n` consecutive values, of `[n, m]` `n·m`, row-major).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Column<'a> {
+    /// Numbers.
+    F64(&'a [f64]),
+    /// Flags.
+    Bool(&'a [bool]),
+}
+
+/// A column's element type as a [`Column`].
+pub trait AsColumn: Sized {
+    /// The values of `v`, flattened.
+    fn column(v: &[Self]) -> Column<'_>;
+}
+impl AsColumn for f64 {
+    fn column(v: &[f64]) -> Column<'_> {
+        Column::F64(v)
+    }
+}
+impl AsColumn for bool {
+    fn column(v: &[bool]) -> Column<'_> {
+        Column::Bool(v)
+    }
+}
+impl<const N: usize> AsColumn for [f64; N] {
+    fn column(v: &[[f64; N]]) -> Column<'_> {
+        Column::F64(v.as_flattened())
+    }
+}
+impl<const N: usize, const M: usize> AsColumn for [[f64; M]; N] {
+    fn column(v: &[[[f64; M]; N]]) -> Column<'_> {
+        Column::F64(v.as_flattened().as_flattened())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -194,5 +230,19 @@ mod tests {
         );
         assert_eq!(t.samples().count(), 3);
         assert!(t.sample(3).is_none());
+        let cols: Vec<_> = t.columns().collect();
+        assert_eq!(cols.len(), FIELDS.len());
+        for (f, c) in &cols {
+            let per: usize = f.shape.iter().product();
+            let n = match c {
+                Column::F64(v) => v.len(),
+                Column::Bool(v) => v.len(),
+            };
+            assert_eq!(n, 3 * per, "{}", f.name);
+        }
+        let theta_fi = cols.iter().find(|(f, _)| f.name == "theta_fi").unwrap();
+        assert_eq!(theta_fi.1, Column::F64(t.theta_fi.as_flattened()));
+        let contact = cols.iter().find(|(f, _)| f.name == "in_contact").unwrap();
+        assert_eq!(contact.1, Column::Bool(&[false, true, false]));
     }
 }

@@ -98,6 +98,15 @@ macro_rules! sample_schema {
                     $( $( $field: *self.$field.get(k)?, )* )*
                 })
             }
+
+            /// Every column with its [`Field`] (name, meaning, shape), in [`FIELDS`] order:
+            /// what the Python bindings turn into numpy arrays.
+            pub fn columns(&self) -> impl Iterator<Item = (&'static Field, Column<'_>)> {
+                FIELDS.iter().zip([
+                    AsColumn::column(&self.t_s),
+                    $( $( AsColumn::column(&self.$field), )* )*
+                ])
+            }
         }
 
         /// Every field of [`Sample`], in order.
