@@ -131,19 +131,18 @@ impl<T: RealField + Copy> Controller<T> {
         given: (&Measurement<T>, super::tare::Advanced<T>),
     ) -> Result<Command<T>, StepError> {
         let cfg = &self.config;
-        let s = ms;
-        let (m, f, geom, basis) = (s.m, ms.forces, ms.geom, ms.basis);
+        let (m, f, geom, basis) = (ms.m, ms.forces, ms.geom, ms.basis);
         // 5. The estimated kinematics (eqs. 16–17, 27).
         if cfg.grasp_bias.is_some() {
-            state.step_trig = Some(*s.trig);
+            state.step_trig = Some(*ms.trig);
         }
         let prev = state.prev.as_ref();
         let est = state.est.get();
-        let kin = kinematics::estimated_kinematics(cfg, est, prev, s.trig, m, geom)?;
+        let kin = kinematics::estimated_kinematics(cfg, est, prev, ms.trig, m, geom)?;
         // 6. The tip errors and eq. 25.
-        let point = s.surf.point.as_ref();
+        let point = ms.surf.point.as_ref();
         let appr = tip_error::approach(cfg, point, f.in_contact, state.approach_m, dt);
-        let tip = tip_error::tip_errors(cfg, r, &s.poses.x_t, &kin.xd_t_hat, s.surf, f, appr);
+        let tip = tip_error::tip_errors(cfg, r, &ms.poses.x_t, &kin.xd_t_hat, ms.surf, f, appr);
         // 7. The reference joint motion and the sliding variable (eqs. 26, 28, 29).
         let motion = rates::reference_motion(
             cfg,
@@ -155,10 +154,10 @@ impl<T: RealField + Copy> Controller<T> {
                 forces: f,
                 jpinv: &kin.jpinv,
                 tip: &tip,
-                n3: &s.surf.n3,
+                n3: &ms.surf.n3,
                 prev,
                 prev_approach_m: state.approach_m,
-                omega: s.poses.omega,
+                omega: ms.poses.omega,
                 dt,
             },
         );
@@ -166,7 +165,7 @@ impl<T: RealField + Copy> Controller<T> {
         let reg = regressors::regressors(
             cfg,
             &regressors::RegressorInput {
-                trig: s.trig,
+                trig: ms.trig,
                 m,
                 r,
                 geom,
@@ -174,13 +173,12 @@ impl<T: RealField + Copy> Controller<T> {
                 internal: ms.internal,
                 forces: f,
                 motion: &motion,
-                surf: s.surf,
+                surf: ms.surf,
                 xd_tr: &tip.xd_tr,
-                omega: s.poses.omega,
+                omega: ms.poses.omega,
             },
         );
         // 9. The torque (eq. 44) from the pre-step estimates, saturated.
-        let internal_e = rates::internal_directions(basis, geom);
         let terms = command::torque_terms(
             cfg,
             est,
@@ -189,7 +187,7 @@ impl<T: RealField + Copy> Controller<T> {
                 reg: &reg,
                 jhat: &kin.jhat,
                 geom,
-                internal_e: &internal_e,
+                internal_e: &rates::internal_directions(basis, geom),
                 columns: ms.internal.columns,
                 forces: f,
                 e_p: &tip.e_p,
@@ -200,7 +198,7 @@ impl<T: RealField + Copy> Controller<T> {
             command::saturated(super::torque::torque(&terms), &cfg.limits.tau_max)?;
         // 10. The adaptation (eqs. 45–49) into the spare estimates.
         let adapt_in = adapt::AdaptInput {
-            trig: s.trig,
+            trig: ms.trig,
             m,
             geom,
             tip: &tip,
