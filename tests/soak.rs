@@ -8,7 +8,8 @@
 //! RMS against the simulator's ground truth (heading RMS reported too).
 //!
 //! The samples are streamed from `Simulation::step` and the windowed metrics accumulated on
-//! the fly (a stored 600 s trace would be ~0.6 GB). Measured in release: 18 s of wall time
+//! the fly by `metrics::Windowed`, the accumulator behind `metrics::compute` (a stored 600 s
+//! trace would be ~0.6 GB). Measured in release: 18 s of wall time
 //! on this 2-core machine (the simulation is ~33× faster than real time), so it runs as a
 //! normal test; `cargo test --release --test soak -- --nocapture` prints the numbers (and
 //! how far the estimates drift, bounded by the projection, between 110 s and 600 s).
@@ -16,6 +17,7 @@
 use std::time::Instant;
 
 use ahpf::core::config::{Bounds, ParamBounds};
+use ahpf::sim::metrics::{Window, Windowed};
 use ahpf::sim::runner::{Preset, RunOptions, Scheme, Simulation};
 use ahpf::sim::scenario::ScenarioId;
 use ahpf::sim::sensors::SensorConfig;
@@ -23,37 +25,19 @@ use ahpf::sim::trace::Sample;
 
 const DURATION_S: f64 = 600.0;
 const HOLD_S: f64 = 10.0;
-const FIRST: (f64, f64) = (10.0, 110.0);
-const LAST: (f64, f64) = (500.0, 600.0);
+const FIRST: Window = Window::new(10.0, 110.0);
+const LAST: Window = Window::new(500.0, 600.0);
 
-/// Sum of squares and count over one window.
-#[derive(Default)]
-struct Window {
-    tip_mm2: f64,
-    internal_n2: f64,
-    heading_mrad2: f64,
-    n: usize,
-}
-
-impl Window {
-    fn add(&mut self, s: &Sample) {
-        let (x, xd) = (s.x_t, s.x_td);
-        self.tip_mm2 += ((xd[0] - x[0]).powi(2) + (xd[1] - x[1]).powi(2)) * 1e6;
-        let h = (xd[2] - x[2] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
-            - std::f64::consts::PI;
-        self.heading_mrad2 += (h * 1e3).powi(2);
-        self.internal_n2 += (s.lambda_id - s.lambda_i_true).powi(2);
-        self.n += 1;
-    }
-
-    fn rms(&self) -> (f64, f64, f64) {
-        let n = self.n as f64;
-        (
-            (self.tip_mm2 / n).sqrt(),
-            (self.internal_n2 / n).sqrt(),
-            (self.heading_mrad2 / n).sqrt(),
-        )
-    }
+/// The metrics' windowed errors of one window (S1: no contact errors), accumulated on the
+/// fly: (tip RMS mm, internal-force RMS N, heading RMS mrad).
+fn window_rms(w: &Windowed) -> (f64, f64, f64) {
+    let e = w.errors();
+    let got = |v: Option<f64>| v.expect("samples in the window");
+    (
+        got(e.tip_rms_mm),
+        got(e.internal_force_rms_n),
+        got(e.heading_rms_mrad),
+    )
 }
 
 fn outside<const N: usize>(v: &[f64], b: &Bounds<f64, N>) -> Option<usize> {
@@ -133,11 +117,19 @@ fn soak_600_s_of_noisy_s1_keeps_estimates_bounded_and_tracking_within_2x_the_fir
     let ((tip0, int0, _), (tip1, int1, _)) = (r.first, r.last);
     assert!(
         tip1 <= 2.0 * tip0,
-        "tip RMS {tip1} mm over {LAST:?} s vs {tip0} over {FIRST:?} s"
+        "tip RMS {tip1} mm over [{}, {}] s vs {tip0} over [{}, {}] s",
+        LAST.from_s,
+        LAST.to_s,
+        FIRST.from_s,
+        FIRST.to_s
     );
     assert!(
         int1 <= 2.0 * int0,
-        "internal-force RMS {int1} N over {LAST:?} s vs {int0} over {FIRST:?} s"
+        "internal-force RMS {int1} N over [{}, {}] s vs {int0} over [{}, {}] s",
+        LAST.from_s,
+        LAST.to_s,
+        FIRST.from_s,
+        FIRST.to_s
     );
 }
 
@@ -209,7 +201,7 @@ fn soak_with(gains: Preset, sensors: SensorConfig) -> Soak {
     sim.set_recording(false);
     let steps = sim.total_steps();
     assert_eq!(steps, 600_000);
-    let (mut first, mut last) = (Window::default(), Window::default());
+    let (mut first, mut last) = (Windowed::new(FIRST, false), Windowed::new(LAST, false));
     let (mut at_first_end, mut at_end) = (None, None);
     let (mut at_0, mut at_half) = (None, None);
     let mut bound_at_1s = None;
@@ -239,13 +231,11 @@ fn soak_with(gains: Preset, sensors: SensorConfig) -> Soak {
         if t <= 1.0 {
             bound_at_1s = Some(sim.controller_state().bound_times_s().any);
         }
-        if t >= FIRST.0 && t <= FIRST.1 {
-            first.add(&s);
+        first.add(&s);
+        if FIRST.contains(t) {
             at_first_end = Some(s);
         }
-        if t >= LAST.0 && t <= LAST.1 {
-            last.add(&s);
-        }
+        last.add(&s);
         at_end = Some(s);
     }
     let wall = start.elapsed().as_secs_f64();
@@ -256,8 +246,8 @@ fn soak_with(gains: Preset, sensors: SensorConfig) -> Soak {
         at_first_end.expect("first window"),
         at_end.expect("last sample"),
     );
-    let (tip0, int0, head0) = first.rms();
-    let (tip1, int1, head1) = last.rms();
+    let (tip0, int0, head0) = window_rms(&first);
+    let (tip1, int1, head1) = window_rms(&last);
     let drift_map: serde_json::Map<String, serde_json::Value> = drift(&a, &b)
         .into_iter()
         .map(|(k, v)| (k.to_string(), v.into()))
@@ -267,7 +257,7 @@ fn soak_with(gains: Preset, sensors: SensorConfig) -> Soak {
         "{}",
         serde_json::json!({
             "scenario": "S1", "controller": "ahpf", "duration_s": DURATION_S,
-            "first_window_s": FIRST, "last_window_s": LAST,
+            "first_window_s": [FIRST.from_s, FIRST.to_s], "last_window_s": [LAST.from_s, LAST.to_s],
             "tip_rms_mm": [tip0, tip1], "internal_force_rms_n": [int0, int1],
             "heading_rms_mrad": [head0, head1], "peak_torque_nm": peak_tau,
             "max_relative_estimate_change_110_to_600_s": drift_map,
