@@ -82,7 +82,7 @@ c_and_cxx minimal_loop "$out/libahpf_ffi_testbed.a" minimal_loop.c minimal_io_te
 # The production library (no testbed) links on its own.
 printf '#include "ahpf.h"\nint read_sensors(AhpfMeasurement *m, AhpfReference *r) { (void)m; (void)r; return 0; }\nvoid apply_torques(const double tau[6]) { (void)tau; }\n' >"$out/no_io.c"
 gcc -std=c11 "${warn[@]}" -O2 -Iinclude c/minimal_loop.c "$out/no_io.c" "$out/libahpf_ffi.a" \
-  -o "$out/minimal_loop_plain"
+  -lm -o "$out/minimal_loop_plain"
 "$out/minimal_loop_plain"
 # Panic paths: the library's panic handler traps (never unwinds); count the call sites that
 # reach it in a linked program.
