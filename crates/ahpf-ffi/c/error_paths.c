@@ -165,6 +165,14 @@ static void step_errors(const AhpfConfigSpec *spec) {
            AHPF_CODE_NOT_INITIALISED, AHPF_ARG_STATE, "f32 state to f64 step");
   }
 
+  {
+    const double bad_start[3] = {0.0, NAN, 0.0};
+    expect(ahpf_tare_begin(ctrl, state, bad_start), AHPF_CODE_NON_FINITE, AHPF_ARG_START,
+           "NaN tare start");
+    expect(ahpf_tare_begin(NULL, state, NULL), AHPF_CODE_NULL_POINTER, AHPF_ARG_CONTROLLER,
+           "tare without controller");
+  }
+
   CHECK(memcmp(&cmd, &sentinel, sizeof cmd) == 0);
   CHECK(memcmp(&snapshot, &state_mem, sizeof snapshot) == 0);
   /* The next good step: the same torque as the twin that saw none of the above. */
@@ -178,6 +186,16 @@ static void step_errors(const AhpfConfigSpec *spec) {
     expect(ahpf_state_reset(ctrl, state), AHPF_CODE_OK, AHPF_ARG_NONE, "reset");
     expect(ahpf_state_steps(state, &n), AHPF_CODE_OK, AHPF_ARG_NONE, "steps after reset");
     CHECK(n == 0);
+  }
+  /* The tare: begun, reported by the diagnostics, ended. */
+  {
+    AhpfDiagnostics d;
+    expect(ahpf_tare_begin(ctrl, state, NULL), AHPF_CODE_OK, AHPF_ARG_NONE, "tare begin");
+    expect(ahpf_step(ctrl, state, &m, &r, 1e-3, &cmd, &d), AHPF_CODE_OK, AHPF_ARG_NONE, "tare step");
+    CHECK(d.tare_active && d.tare_remaining_s > 0.0);
+    expect(ahpf_tare_end(ctrl, state), AHPF_CODE_OK, AHPF_ARG_NONE, "tare end");
+    expect(ahpf_step(ctrl, state, &m, &r, 1e-3, &cmd, &d), AHPF_CODE_OK, AHPF_ARG_NONE, "after tare");
+    CHECK(!d.tare_active);
   }
 }
 
