@@ -168,22 +168,7 @@ mod tests {
         cfg.scheme = Scheme::Chpf;
         let mut est = c.state.est;
         let trig = cfg.arm.trig(&f.m.q);
-        let reg = crate::law::stages::regressors::regressors(
-            &cfg,
-            &crate::law::stages::regressors::RegressorInput {
-                trig: &trig,
-                m: &f.m,
-                r: &r,
-                geom: &c.geom,
-                basis: None,
-                internal: &c.internal,
-                forces: &c.forces,
-                motion: &c.motion,
-                surf: &c.surf,
-                xd_tr: &c.tip.xd_tr,
-                omega: c.poses.omega,
-            },
-        );
+        let reg = f.regressors(&c, &r, &c.forces, &cfg);
         let pay = crate::law::stages::payload::identified_payload(
             &cfg,
             c.state.rls(),

@@ -113,7 +113,7 @@ mod tests {
 mod terms_tests {
     use super::*;
     use crate::law::stages::fixture::Fixture;
-    use crate::law::stages::{rates, regressors};
+    use crate::law::stages::rates;
 
     #[test]
     fn gated_off_contact_terms_add_nothing_and_the_sum_is_eq_44() {
@@ -121,23 +121,7 @@ mod terms_tests {
         let cfg = f.ctrl.config();
         let r = f.reference();
         let c = f.chain(&r, &Vector3::new(10.0, 0.0, 0.0));
-        let trig = cfg.arm.trig(&f.m.q);
-        let reg = regressors::regressors(
-            cfg,
-            &regressors::RegressorInput {
-                trig: &trig,
-                m: &f.m,
-                r: &r,
-                geom: &c.geom,
-                basis: c.basis.as_ref(),
-                internal: &c.internal,
-                forces: &c.forces,
-                motion: &c.motion,
-                surf: &c.surf,
-                xd_tr: &c.tip.xd_tr,
-                omega: c.poses.omega,
-            },
-        );
+        let reg = f.regressors(&c, &r, &c.forces, cfg);
         let e = rates::internal_directions(c.basis.as_ref(), &c.geom);
         let mut with_c = c.tip.c;
         with_c.x = 1.0;

@@ -169,4 +169,31 @@ impl Fixture {
             state,
         }
     }
+
+    /// Stage 8 at the chain's instant, with the force errors `forces` and configuration `cfg`.
+    pub fn regressors(
+        &self,
+        c: &Chain,
+        r: &Reference<f64>,
+        forces: &super::forces::ForceErrors<f64>,
+        cfg: &crate::Config<f64>,
+    ) -> super::regressors::Regressors<f64> {
+        let trig = cfg.arm.trig(&self.m.q);
+        super::regressors::regressors(
+            cfg,
+            &super::regressors::RegressorInput {
+                trig: &trig,
+                m: &self.m,
+                r,
+                geom: &c.geom,
+                basis: c.basis.as_ref(),
+                internal: &c.internal,
+                forces,
+                motion: &c.motion,
+                surf: &c.surf,
+                xd_tr: &c.tip.xd_tr,
+                omega: c.poses.omega,
+            },
+        )
+    }
 }

@@ -108,22 +108,7 @@ mod tests {
         let trig = cfg.arm.trig(&f.m.q);
         let mut forces = c.forces;
         forces.lambda_t_hat = -3.0;
-        let reg = regressors(
-            cfg,
-            &RegressorInput {
-                trig: &trig,
-                m: &f.m,
-                r: &r,
-                geom: &c.geom,
-                basis: c.basis.as_ref(),
-                internal: &c.internal,
-                forces: &forces,
-                motion: &c.motion,
-                surf: &c.surf,
-                xd_tr: &c.tip.xd_tr,
-                omega: c.poses.omega,
-            },
-        );
+        let reg = f.regressors(&c, &r, &forces, cfg);
         assert!(reg.y_ft.is_none());
         assert_eq!(
             reg.lam_t, 0.0,
