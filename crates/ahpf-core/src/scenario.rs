@@ -11,6 +11,14 @@
 //! The trajectories carry constant offsets (+0.05/+0.06 m in S1, +0.03 m in S2 and S3) that
 //! put the desired start 78 mm and 30 mm from the actual tip; [`OffsetStart`] says whether
 //! they are blended in (smoothstep `σ(u) = 3u² − 2u³`) or stepped in at t = 0.
+//!
+//! [`Y0_M`]: crate::scenario::Y0_M
+//! [`s2_flat`]: crate::scenario::s2_flat
+//! [`s3_disc`]: crate::scenario::s3_disc
+//! [`desired`]: crate::scenario::desired
+//! [`Window`]: crate::scenario::Window
+//! [`Rms`]: crate::scenario::Rms
+//! [`OffsetStart`]: crate::scenario::OffsetStart
 
 use nalgebra::{ComplexField, Vector2};
 
