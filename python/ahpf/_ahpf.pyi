@@ -70,6 +70,7 @@ __all__ = [
     "InternalError",
     "MC_BAR_NAMES",
     "MC_RANGES",
+    "METRIC_HEADERS",
     "PACKED_INPUTS",
     "PAPER_SYSTEM",
     "SPEC_KEYS",
@@ -82,6 +83,7 @@ __all__ = [
     "TRACE_DESCRIPTIONS",
     "__version__",
     "_test_panic",
+    "in_window",
     "markdown_table",
     "mc_bars",
     "mc_draw",
@@ -104,6 +106,9 @@ GAIN_KEYS: List[str]
 GAIN_PRESETS: List[str]
 SPEC_KEYS: List[str]
 ESTIMATE_KEYS: List[str]
+#: ``(metric key, column header)`` of every numeric metric, in order (the Rust ``Metrics``'s
+#: one field list; the six-run table's headers).
+METRIC_HEADERS: List[Tuple[str, str]]
 #: ``(name, shape of one sample)`` of every trace column, in the Rust ``Trace``'s order.
 TRACE_COLUMNS: List[Tuple[str, List[int]]]
 #: ``(name, meaning and units)`` of every trace column.
@@ -504,6 +509,9 @@ def metrics_keys() -> List[str]:
 
 def trace_fields() -> List[str]:
     """The Rust ``Trace``'s field names (to check the bindings)."""
+
+def in_window(t_s: _FloatArray, t0: float, t1: float) -> npt.NDArray[np.bool_]:
+    """Whether each time lies in ``[t0, t1]`` as the metrics take a window (both ends to 1 ns)."""
 
 def tip_error(x_td: _FloatArray, x_t: _FloatArray) -> _FloatArray:
     """``x_td − x_t`` per sample (N, 3), the heading wrapped to (−π, π] (the core's wrap)."""

@@ -35,21 +35,26 @@ RANGES: Dict[str, Any] = _ahpf.MC_RANGES
 BAR_NAMES: Tuple[str, ...] = tuple(_ahpf.MC_BAR_NAMES)
 #: Percentiles of the table.
 PERCENTILES = (50, 90, 99)
-#: Metrics summarised (JSON keys of the run metrics), with their labels.
-METRICS: Tuple[Tuple[str, str], ...] = (
-    ("tip_rms_mm", "tip RMS mm"),
-    ("tip_tan_rms_mm", "tan RMS mm"),
-    ("heading_rms_mrad", "heading mrad"),
-    ("internal_force_rms_n", "λ_I RMS N"),
-    ("internal_other_rms", "other int."),
-    ("contact_force_rms_n", "λ_t RMS N"),
-    ("contact_estimate_rms_n", "λ̂_t err N"),
-    ("com_rls_error_mm", "COM RLS mm"),
-    ("mass_rls_error_pct", "mass %"),
-    ("peak_torque_nm", "peak τ N·m"),
-    ("chain_violation_mm", "chain mm"),
-    ("time_out_of_contact_s", "no-contact s"),
-    ("estimates_at_bound_s", "at bound s"),
+_HEADERS: Dict[str, str] = dict(_ahpf.METRIC_HEADERS)
+#: Metrics summarised (JSON keys of the run metrics), with their column headers (the Rust
+#: ``Metrics``'s, from the native module).
+METRICS: Tuple[Tuple[str, str], ...] = tuple(
+    (key, _HEADERS[key])
+    for key in (
+        "tip_rms_mm",
+        "tip_tan_rms_mm",
+        "heading_rms_mrad",
+        "internal_force_rms_n",
+        "internal_other_rms",
+        "contact_force_rms_n",
+        "contact_estimate_rms_n",
+        "com_rls_error_mm",
+        "mass_rls_error_pct",
+        "peak_torque_nm",
+        "chain_violation_mm",
+        "time_out_of_contact_s",
+        "estimates_at_bound_s",
+    )
 )
 
 

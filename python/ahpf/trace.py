@@ -138,8 +138,9 @@ class Trace:
             yield self.sample(k)
 
     def window(self, t0: float, t1: float) -> "Trace":
-        """The samples with ``t0 <= t_s <= t1`` (metrics and info kept)."""
-        m = (self.t_s >= t0 - 1e-9) & (self.t_s <= t1 + 1e-9)
+        """The samples with ``t0 <= t_s <= t1``, both ends to 1 ns as the metrics' window
+        (metrics and info kept)."""
+        m = _ahpf.in_window(self.t_s, float(t0), float(t1))
         return Trace(
             {k: v[m] for k, v in self.columns.items()},
             metrics=self.metrics,

@@ -5,10 +5,10 @@
 
 use ahpf_core::config::paper_system;
 use ahpf_core::grasp::wrap_angle;
-use ahpf_sim::metrics::WINDOW_S;
+use ahpf_sim::metrics::{METRIC_HEADERS, WINDOW_S, Window};
 use ahpf_sim::{Preset, RunOptions, ScenarioId, Scheme};
 use numpy::ndarray::Array2;
-use numpy::{IntoPyArray, PyArray2, PyReadonlyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -70,6 +70,7 @@ pub fn add(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("GAIN_PRESETS", preset_names())?;
     m.add("SPEC_KEYS", struct_fields::<RunSettings>())?;
     m.add("ESTIMATE_KEYS", crate::convert::STATE_KEYS.to_vec())?;
+    m.add("METRIC_HEADERS", METRIC_HEADERS.to_vec())?;
     m.add(
         "TRACE_COLUMNS",
         cols.iter()
@@ -107,6 +108,20 @@ fn rows<'a>(
         )));
     }
     Ok(v)
+}
+
+/// Whether each time of `t_s` lies in `[t0, t1]` as the metrics take a window
+/// (`ahpf_sim::metrics::Window::contains`: both ends included to 1 ns).
+#[pyfunction]
+pub fn in_window<'py>(
+    py: Python<'py>,
+    t_s: PyReadonlyArray1<'py, f64>,
+    t0: f64,
+    t1: f64,
+) -> Bound<'py, PyArray1<bool>> {
+    let w = Window::new(t0, t1);
+    let t = t_s.as_array();
+    t.mapv(|t| w.contains(t)).into_pyarray(py)
 }
 
 /// Desired minus true tip pose per sample, `(N, 3)`: x, y in m, the heading wrapped to

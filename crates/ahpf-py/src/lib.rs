@@ -68,6 +68,7 @@ fn _ahpf(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::metrics_keys, m)?)?;
     m.add_function(wrap_pyfunction!(sim::trace_fields, m)?)?;
     m.add_function(wrap_pyfunction!(data::tip_error, m)?)?;
+    m.add_function(wrap_pyfunction!(data::in_window, m)?)?;
     m.add_function(wrap_pyfunction!(data::tip_error_normal_tangential, m)?)?;
     m.add_function(wrap_pyfunction!(_test_panic, m)?)?;
     m.add("StepError", py.get_type::<errors::StepError>())?;

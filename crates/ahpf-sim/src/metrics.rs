@@ -9,7 +9,7 @@
 //!
 //! The metric fields are listed once, in [`Metrics`]'s definition below: that list makes the
 //! struct (its JSON keys), [`METRIC_KEYS`], [`Metrics::get`] by key and the labels of
-//! [`Metrics::table`] and [`Metrics::columns`].
+//! [`Metrics::table`] and [`Metrics::columns`] ([`METRIC_HEADERS`]).
 
 use serde::{Deserialize, Serialize};
 
@@ -43,6 +43,10 @@ macro_rules! metrics {
         /// The metric keys (JSON keys) a bar may name: the numeric [`Metrics`] fields but the
         /// wall time, in order.
         pub const METRIC_KEYS: &[&str] = &[$(stringify!($name)),*];
+
+        /// `(key, column header)` of every metric of [`METRIC_KEYS`], in order: the headers
+        /// of [`Metrics::columns`] and [`markdown_table`] (exported to Python).
+        pub const METRIC_HEADERS: &[(&str, &str)] = &[$((stringify!($name), $header)),*];
 
         impl Metrics {
             /// The value of the metric with JSON key `key`: `None` for an unknown key (or
