@@ -35,26 +35,13 @@ RANGES: Dict[str, Any] = _ahpf.MC_RANGES
 BAR_NAMES: Tuple[str, ...] = tuple(_ahpf.MC_BAR_NAMES)
 #: Percentiles of the table.
 PERCENTILES = (50, 90, 99)
-_HEADERS: Dict[str, str] = dict(_ahpf.METRIC_HEADERS)
-#: Metrics summarised (JSON keys of the run metrics), with their column headers (the Rust
-#: ``Metrics``'s, from the native module).
+#: Metrics not summarised: the tip maximum, the normal tip error (the penetration, by
+#: construction, in contact) and eq. 19's COM error (it sits on the centroid by design).
+_NOT_SUMMARISED = ("tip_max_mm", "tip_norm_rms_mm", "com_error_mm")
+#: Metrics summarised (JSON keys of the run metrics), with their column headers: the Rust
+#: ``Metrics``'s, in its order, from the native module.
 METRICS: Tuple[Tuple[str, str], ...] = tuple(
-    (key, _HEADERS[key])
-    for key in (
-        "tip_rms_mm",
-        "tip_tan_rms_mm",
-        "heading_rms_mrad",
-        "internal_force_rms_n",
-        "internal_other_rms",
-        "contact_force_rms_n",
-        "contact_estimate_rms_n",
-        "com_rls_error_mm",
-        "mass_rls_error_pct",
-        "peak_torque_nm",
-        "chain_violation_mm",
-        "time_out_of_contact_s",
-        "estimates_at_bound_s",
-    )
+    (key, header) for key, header in _ahpf.METRIC_HEADERS if key not in _NOT_SUMMARISED
 )
 
 
