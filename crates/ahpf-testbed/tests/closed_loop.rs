@@ -1,7 +1,10 @@
 //! The checked S2 loop on the host: both scalar types pass every check, and a board that
 //! reports a step deeper than the stack bar makes the run fail (the checks can fail).
 
-use ahpf_testbed::{Board, CYCLES, EXIT_CHECK, EXIT_OK, LOOP_BARS, Usage, exit_code, run};
+use ahpf_testbed::{
+    Board, Budget, CYCLES, EXIT_CHECK, EXIT_OK, LOOP_BARS, Law, Limit, Usage, exit_code, run,
+    run_law,
+};
 use std::fmt::Write as _;
 
 /// Prints into a string; reports `stack` bytes of stack per step and 1000 instructions, or
@@ -60,6 +63,56 @@ fn s2_loop_passes_in_f64_and_f32() {
             "{}",
             b.out
         );
+    }
+}
+
+/// The default law: its tare (10 000 steps, counted apart) then the 10 000 S2 cycles pass
+/// [`ahpf_testbed::DEFAULT_LAW_BARS`] in both scalar types (the measured values are printed:
+/// `--nocapture`).
+#[test]
+fn default_law_with_its_tare_passes_in_f64_and_f32() {
+    for f32 in [false, true] {
+        let mut b = host(1024);
+        let none = Budget::default();
+        let r = if f32 {
+            run_law::<f32, _>(&mut b, "host f32", Law::Default, &none)
+        } else {
+            run_law::<f64, _>(&mut b, "host f64", Law::Default, &none)
+        };
+        eprintln!("{}", b.out);
+        assert_eq!(exit_code(&r), EXIT_OK, "{}", b.out);
+        let s = r.expect("completed");
+        assert_eq!(s.tare_steps, CYCLES);
+        assert_eq!(b.steps, 2 * CYCLES);
+        let (t, i) = (
+            s.tare_instructions.expect("counted"),
+            s.instructions.expect("counted"),
+        );
+        assert_eq!((t.steps, i.steps), (CYCLES, CYCLES));
+        assert!(b.out.contains("tare: instructions per step"), "{}", b.out);
+    }
+}
+
+/// An enforced budget the steps miss fails the run; a reported one only prints.
+#[test]
+fn a_missed_budget_fails_the_run_only_where_enforced() {
+    let limit = |enforced| Some(Limit { max: 999, enforced });
+    for enforced in [true, false] {
+        let mut b = host(1024);
+        let budget = Budget {
+            median: limit(enforced),
+            worst: limit(enforced),
+        };
+        let r = run_law::<f64, _>(&mut b, "host", Law::Paper, &budget);
+        let s = r.expect("completed");
+        assert_eq!(s.passed, !enforced, "{}", b.out);
+        assert_eq!(s.budget_met, !enforced, "{}", b.out);
+        let mark = if enforced {
+            "S2: budget worst <= 999: 1000 MISSED (enforced)"
+        } else {
+            "S2: budget worst <= 999: 1000 NOT MET (reported, not enforced)"
+        };
+        assert!(b.out.contains(mark), "{}", b.out);
     }
 }
 

@@ -40,7 +40,8 @@ mod scenario;
 pub use arm::{Arm3R, BASES};
 pub use closed_loop::{LoopError, closed_loop, measurement_as, reference_as, torque_f64};
 pub use scenario::{
-    DT, K_T, LAMBDA_ID, LAMBDA_TD, OBJECT_MASS_KG, SUBSTEPS, Y0, s2_reference, s2_surface,
+    DT, K_T, LAMBDA_ID, LAMBDA_TD, OBJECT_MASS_KG, SUBSTEPS, Y0, s2_reference,
+    s2_reference_from_free, s2_surface,
 };
 
 use ahpf_core::config::paper_system as ps;
@@ -139,6 +140,24 @@ impl Plant {
     /// wrist wrenches of static equilibrium for the contact force `K_t·penetration_m` and the
     /// squeeze `squeeze_n`. [`Self::equilibrium_torque`] holds it there.
     pub fn s2_in_contact(penetration_m: f64, squeeze_n: f64) -> Result<Self, PlantError> {
+        let Surface::Flat { point, normal } = s2_surface() else {
+            return Err(PlantError::Singular);
+        };
+        // Tip on the path start, pushed `penetration_m` along −n.
+        let tip = point - normal * penetration_m;
+        Self::s2_at(tip, K_T * penetration_m, squeeze_n)
+    }
+
+    /// The paper system at rest in free space with its tip at scenario S2's start height
+    /// `(0, y₀)`, 30 mm below the surface (the simulator's S2 start), with the wrist wrenches
+    /// of static equilibrium for the squeeze `squeeze_n` and no contact force.
+    pub fn s2_free(squeeze_n: f64) -> Result<Self, PlantError> {
+        Self::s2_at(Vector2::new(0.0, Y0), 0.0, squeeze_n)
+    }
+
+    /// The paper system at rest with its tip at `tip`, the contact force `lam` along the
+    /// surface normal and the squeeze `squeeze_n`.
+    fn s2_at(tip: Vector2<f64>, lam: f64, squeeze_n: f64) -> Result<Self, PlantError> {
         let arms = [Arm3R::paper(0), Arm3R::paper(1)];
         // Paper configuration: q₁ = (π/3, π/2, 0), q₂ = (−π/3, −π/2, 0).
         let q0 = [
@@ -180,14 +199,11 @@ impl Plant {
             lambda_t: 0.0,
             t: 0.0,
         };
-        // Tip on the path start, pushed `penetration_m` along −n.
-        let tip = point - normal * penetration_m;
         let com = tip - p.c[2];
         p.pose = Vector3::new(com.x, com.y, 0.0);
         p.kin = p.kinematics(&p.pose, &p.twist)?;
         // Static wrenches: F_e = (J_oᵀ)⁺ W + 𝓕ᵀ λ_I, W balancing gravity and the tip force.
         let r = p.kin.r;
-        let lam = K_T * penetration_m;
         let f_t = normal * lam;
         let w = Vector3::new(
             -f_t.x,
@@ -241,6 +257,11 @@ impl Plant {
             k.qd[i] = j_inv * (twist_transfer(&r[i]) * twist);
         }
         Ok(k)
+    }
+
+    /// The object's true centre of mass (world, m).
+    pub fn com(&self) -> Vector2<f64> {
+        Vector2::new(self.pose.x, self.pose.y)
     }
 
     /// Tip position (world, m).

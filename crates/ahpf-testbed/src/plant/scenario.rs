@@ -48,3 +48,22 @@ pub fn s2_reference(t: f64) -> Reference<f64> {
         surface: s2_surface(),
     }
 }
+
+/// The S2 reference from a free start ([`Plant::s2_free`]): the simulator's, the path's
+/// 30 mm offset blended in over 1 s ([`OffsetStart::Blend`]), so the tip approaches the
+/// surface and makes contact during the first second; heading and set points as
+/// [`s2_reference`].
+///
+/// [`Plant::s2_free`]: super::Plant::s2_free
+pub fn s2_reference_from_free(t: f64) -> Reference<f64> {
+    let d = sc::desired(ScenarioId::S2, t, OffsetStart::Blend(1.0), None);
+    let heading = -t / ScenarioId::S2.heading_period_s();
+    Reference {
+        x_td: Vector3::new(d.x[0], d.x[1], heading),
+        xd_td: Vector3::from(d.xd),
+        xdd_td: Vector3::from(d.xdd),
+        lambda_id: LAMBDA_ID,
+        lambda_td: LAMBDA_TD,
+        surface: s2_surface(),
+    }
+}
