@@ -4,9 +4,10 @@
 //! non-PIE with its own `_start` (see `rt.rs`, `build.rs`, `.cargo/config.toml`). If anything
 //! in `ahpf-core` pulled `std` or `alloc`, this crate would not build or link.
 //!
-//! It runs the checked S2 closed loop of `ahpf-testbed` (10 000 AHPF cycles, 10 s at 1 kHz,
-//! tip in contact from the start, against the testbed's rigid-body plant), once with `f64`
-//! and once with `f32`, and exits with
+//! It runs the checked S2 closed loop of `ahpf-testbed` against the testbed's rigid-body
+//! plant with `f64` and with `f32`, each with the tuned paper law (10 000 AHPF cycles, 10 s
+//! at 1 kHz, tip in contact from the start) and with the default law (its 10 s tare in free
+//! space, then 10 000 S2 cycles from the approach), and exits with
 //!
 //! - 0: every check passed,
 //! - 1: a check failed (printed),
@@ -24,7 +25,7 @@
 
 mod rt;
 
-use ahpf_testbed::{Board, EXIT_CHECK, EXIT_OK, Usage, exit_code};
+use ahpf_testbed::{Board, Budget, EXIT_OK, Law, Usage, exit_code, run_law};
 
 /// The x86_64 Linux board: stdout by `write(2)`, stack painting on the static stack; no
 /// instruction counter (use `scripts/callgrind.sh` for instruction counts on the host).
@@ -52,13 +53,16 @@ impl Board for Linux {
 #[unsafe(no_mangle)]
 extern "C" fn ahpf_main() -> ! {
     let mut b = Linux;
-    let a = ahpf_testbed::run::<f64, _>(&mut b, "ahpf-firmware [f64]");
-    let c = ahpf_testbed::run::<f32, _>(&mut b, "ahpf-firmware [f32]");
-    let code = match (exit_code(&a), exit_code(&c)) {
-        (EXIT_OK, EXIT_OK) => EXIT_OK,
-        (EXIT_OK | EXIT_CHECK, EXIT_OK | EXIT_CHECK) => EXIT_CHECK,
-        (EXIT_OK | EXIT_CHECK, e) | (e, _) => e,
-    };
+    let none = Budget::default();
+    let runs = [
+        ahpf_testbed::run::<f64, _>(&mut b, "ahpf-firmware [f64]"),
+        ahpf_testbed::run::<f32, _>(&mut b, "ahpf-firmware [f32]"),
+        run_law::<f64, _>(&mut b, "ahpf-firmware [f64 default]", Law::Default, &none),
+        run_law::<f32, _>(&mut b, "ahpf-firmware [f32 default]", Law::Default, &none),
+    ];
+    let code = runs
+        .iter()
+        .fold(EXIT_OK, |c, r| ahpf_testbed::worse(c, exit_code(r)));
     if code == EXIT_OK {
         ahpf_testbed::say!(&mut b, "ahpf-firmware: OK");
     } else {
