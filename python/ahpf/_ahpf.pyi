@@ -25,15 +25,12 @@ _SurfaceLike = Union[
     Tuple[Literal["disc"], _ArrayLike, float],
 ]
 _GainsLike = Union[Literal["paper", "tuned", "consistent", "full-wrench"], Mapping[str, Union[float, str]], None]
-_RtLike = Union[Literal["identity", "orthogonal"], Mapping[str, Union[float, str]], None]
 
 class _ControllerOptions(TypedDict, total=False):
     """The keyword options of :class:`Controller` (and of :class:`Simulation`)."""
 
     gains: _GainsLike
-    rt: _RtLike
     sliding: Optional[Literal["paper", "chain_projected"]]
-    feedforward: Optional[Literal["measured", "desired"]]
     contact_mass: Optional[Literal["identified", "adaptive", "fixed"]]
     limits: Optional[Mapping[str, Any]]
     vision_filter: Union[float, bool, None]
@@ -173,9 +170,7 @@ class Controller:
     paper, its law as published; ``"tuned"``: force integrals ×10; ``"consistent"``:
     γ_t = 0, β ×10 and the chain-projected sliding variable) — the same
     configurations as ``ahpf-sim --gains`` — or a dict of overrides of ``GAIN_KEYS`` with an
-    optional ``"preset"``. ``rt``: ``"identity"`` (default) or ``"orthogonal"`` (or a
-    dict with ``delta``, ``max_angle_rad``). ``sliding``: ``"paper"`` or
-    ``"chain_projected"``. ``feedforward``: ``"measured"`` or ``"desired"``.
+    optional ``"preset"``. ``sliding``: ``"paper"`` or ``"chain_projected"``.
     ``contact_mass``: ``"identified"``, ``"adaptive"`` or ``"fixed"``. ``limits``: a dict
     of input-limit overrides (see :attr:`limits`). ``vision_filter``: vision low-pass time
     constant (s) or False.
@@ -428,6 +423,9 @@ class Simulation:
     @property
     def live_url(self) -> Optional[str]:
         """``ws://host:port`` of the live server (``None`` without ``live`` or after ``run``)."""
+    def apply_torque(self, tau: _ArrayLike) -> None:
+        """Advance the plant one period under ``tau`` (6, N·m) without the simulation's own
+        controller (close your own ``Controller`` around ``plant_state()``)."""
     def step(self) -> Dict[str, Any]:
         """One control period; the sample (``Trace`` column names). Raises ``StepError`` if
         the controller rejects its input (plant not advanced), ``SimulationError`` if the

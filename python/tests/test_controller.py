@@ -115,8 +115,7 @@ def test_gains_presets_and_overrides():
 
 def test_config_options_are_accepted():
     for kw in (
-        dict(rt="orthogonal"), dict(rt={"delta": 0.1, "max_angle_rad": 0.3}), dict(rt="identity"),
-        dict(sliding="chain_projected"), dict(feedforward="desired"), dict(contact_mass="fixed"),
+        dict(sliding="chain_projected"), dict(contact_mass="fixed"),
         dict(limits={"tau_max": 50.0, "dt_max_s": 0.02, "grasp_distance_m": None}),
         dict(limits={"joint_lo": [-3.0] * 6, "tip_distance_m": (0.3, 0.05)}),
         dict(vision_filter=False), dict(vision_filter=0.05),
@@ -136,11 +135,9 @@ def test_config_options_are_accepted():
         (dict(gains={"preset": "fast"}), "preset"),
         (dict(gains={"k_p": -1.0}), "k_p"),
         (dict(gains={"k_p": float("nan")}), "k_p"),
-        (dict(rt="rotate"), "rt"),
-        (dict(rt={"delta": -1.0}), "rt.delta"),
-        (dict(rt={"gamma": 1.0}), "gamma"),
+        (dict(rt="identity"), "rt"),  # R_t = I is the only law: no option
         (dict(sliding="projected"), "sliding"),
-        (dict(feedforward="none"), "feedforward"),
+        (dict(feedforward="measured"), "feedforward"),  # the measured forces, no option
         (dict(contact_mass="known"), "contact_mass"),
         (dict(limits={"tau": 1.0}), "tau"),
         (dict(limits={"tau_max": [1.0, 2.0]}), "tau_max"),
@@ -161,7 +158,6 @@ def test_bad_config_raises_value_error_naming_it(kw, word):
         (dict(gains=3), "gains"),
         (dict(gains={"k_p": "big"}), "k_p"),
         (dict(gains={"k_p": True}), "k_p"),
-        (dict(rt=1), "rt"),
         (dict(limits=[1, 2]), "limits"),
         (dict(limits={"dt_max_s": "x"}), "dt_max_s"),
         (dict(sliding=1), "sliding"),
@@ -442,9 +438,8 @@ def test_the_controller_runs_its_tare_then_the_task(inputs):
     c.step(**dict(inputs, dt=dt))
     left = c.tare_remaining_s
     assert abs(left - (duration - dt)) < 1e-12
-    bad = dict(inputs, dt=dt, q=np.full(6, np.nan))
     with pytest.raises(ahpf.StepError):
-        c.step(**bad)
+        c.step(**dict(inputs, dt=-dt))  # the core rejects the period
     assert c.tare_remaining_s == left, "a rejected step leaves the tare where it was"
     steps = 1
     while c.tare_active:
@@ -478,26 +473,36 @@ def test_tare_runs_before_the_scenario_clock():
 @pytest.mark.parametrize("scheme", ["ahpf", "chpf"])
 def test_controller_driven_from_python_equals_the_simulators_controller(preset, scheme):
     """The Controller, fed the plant's exact state and the scenario's reference, computes
-    bit for bit the torques the simulator's own controller applied."""
+    bit for bit the torques the simulator's own controller applied. Where the law tares, the
+    simulator runs the controller's tare before t = 0; so does this loop, with the same
+    tare (``begin_tare``), on a plant of its own (the same plant, driven by ``apply_torque``)."""
     sim = ahpf.Simulation("S2", scheme, gains=preset, duration_s=0.3)
-    rls = sim.info["options"]["controller_config"]["rls"]
-    if rls["tare"] is not None and (scheme == "ahpf"):
-        # The simulator runs the RLS's tare maneuver before t = 0 (the core's
-        # `RlsConfig::tare`; see test_tare_runs_before_the_scenario_clock); this loop does not.
-        pytest.skip("the simulator tares first")
     sc = sim.scenario
     ctrl = ahpf.Controller(scheme, gains=preset)
+    plant = ahpf.Simulation("S2", scheme, gains=preset, duration_s=0.3)
+    t0 = 0.0
+    if ctrl.tare_duration_s is not None:
+        ctrl.begin_tare(start=plant.plant_state()["x_t"])
+        t0 = round(ctrl.tare_duration_s / sim.dt_s) * sim.dt_s
+        x, xd, xdd = sc.desired(0.0)
+        while ctrl.tare_active:
+            ps = plant.plant_state()
+            tau = ctrl.step(ps["q"], ps["qd"], ps["x_e"], ps["xd_e"], ps["x_t"], ps["xd_t"],
+                            ps["f_e"], x, xd, xdd, sc.lambda_id, sc.lambda_td, sc.surface,
+                            sim.dt_s)
+            plant.apply_torque(tau)
     for k in range(300):
-        ps = sim.plant_state()
-        x, xd, xdd = sc.desired(ps["t_s"])
+        ps = plant.plant_state()
+        x, xd, xdd = sc.desired(ps["t_s"] - t0)
         tau = ctrl.step(ps["q"], ps["qd"], ps["x_e"], ps["xd_e"], ps["x_t"], ps["xd_t"], ps["f_e"],
                         x, xd, xdd, sc.lambda_id, sc.lambda_td, sc.surface, sim.dt_s)
         sample = sim.step()
         assert np.array_equal(tau, sample["tau"]), k
+        plant.apply_torque(tau)
     est_sim = sim.estimates()
     for key, v in ctrl.estimates().items():
         assert np.array_equal(np.asarray(v), np.asarray(est_sim[key])), key
-    assert ctrl.steps == 300
+    assert ctrl.steps == 300 + round(t0 / sim.dt_s)
 
 
 def test_scenario_reference():

@@ -16,7 +16,6 @@ import ahpf
         (dict(plant=dict(mass=1.0)), "plant"),
         (dict(gains={"kp": 1.0}), "gains"),
         (dict(limits={"tau": 1.0}), "limits"),
-        (dict(rt={"gamma": 1.0}), "rt"),
     ],
 )
 def test_a_misspelt_key_is_a_value_error_naming_it_and_its_place(kw, place):

@@ -174,7 +174,6 @@ def _changed(a, b, column):
         (dict(substeps=ahpf.DEFAULTS["substeps"] + 1), "q"),
         (dict(solver_iterations=4), "q"),
         (dict(layout="multibody"), "q"),
-        (dict(rt="orthogonal"), "tau"),
         (dict(sliding="paper"), "tau"),  # the default law projects s
         (dict(gains={"k_p": 25.0}), "tau"),
         (dict(noise=dict(vision_latency_steps=2)), "tau"),

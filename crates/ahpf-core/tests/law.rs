@@ -11,7 +11,7 @@ mod common;
 
 use std::f64::consts::PI;
 
-use ahpf_core::config::{Gains, Limits, RtMode};
+use ahpf_core::config::{Gains, Limits};
 use ahpf_core::error::Input;
 use ahpf_core::kinematics::DualArm;
 use ahpf_core::{
@@ -976,29 +976,6 @@ fn check_config_limits<T: RealField + Copy>(_name: &str, _tol: f64) {
     assert_eq!(
         with(&|l| l.grasp_distance_m = Some((t(0.3), t(0.0)))).err(),
         Some(ConfigError::NotPositive("limits.grasp_distance_m"))
-    );
-    let rt = |delta: f64, max: f64| {
-        ConfigBuilder::<T>::paper(Scheme::Ahpf)
-            .rt(RtMode::Orthogonal {
-                delta: t(delta),
-                max_angle_rad: t(max),
-            })
-            .build()
-            .err()
-    };
-    assert_eq!(rt(0.05, 0.5), None);
-    assert_eq!(rt(0.0, 0.5), Some(ConfigError::NotPositive("rt.delta")));
-    assert_eq!(
-        rt(f64::NAN, 0.5),
-        Some(ConfigError::NotPositive("rt.delta"))
-    );
-    assert_eq!(
-        rt(0.05, 2.0),
-        Some(ConfigError::OutOfRange("rt.max_angle_rad"))
-    );
-    assert_eq!(
-        rt(0.05, 0.0),
-        Some(ConfigError::OutOfRange("rt.max_angle_rad"))
     );
 }
 both!(

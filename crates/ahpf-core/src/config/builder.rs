@@ -88,16 +88,6 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
         self.config.gains = gains;
         self
     }
-    /// Sets the `R_t` mode.
-    pub fn rt(mut self, rt: RtMode<T>) -> Self {
-        self.config.rt = rt;
-        self
-    }
-    /// Sets the force feedforward choice.
-    pub fn feedforward(mut self, f: ForceFeedforward) -> Self {
-        self.config.feedforward = f;
-        self
-    }
     /// Sets the mass source of the contact estimator.
     pub fn contact_mass(mut self, m: ContactMass) -> Self {
         self.config.contact_mass = m;
@@ -277,21 +267,6 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
                 if !(d > T::zero() && tol > T::zero()) {
                     return Err(ConfigError::NotPositive(name));
                 }
-            }
-        }
-        if let RtMode::Orthogonal {
-            delta,
-            max_angle_rad,
-        } = cfg.rt
-        {
-            if !(delta.is_finite() && delta > T::zero()) {
-                return Err(ConfigError::NotPositive("rt.delta"));
-            }
-            if !(max_angle_rad.is_finite()
-                && max_angle_rad > T::zero()
-                && max_angle_rad <= T::frac_pi_2())
-            {
-                return Err(ConfigError::OutOfRange("rt.max_angle_rad"));
             }
         }
         if let InternalControl::Full { length_scale_m } = cfg.internal

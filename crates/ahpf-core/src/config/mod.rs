@@ -19,8 +19,8 @@ pub use bounds::{Bounds, InitialEstimates, Limits, ParamBounds};
 pub use builder::ConfigBuilder;
 pub use gains::Gains;
 pub use options::{
-    ContactDetection, ContactHysteresis, ContactMass, ForceFeedforward, InternalControl,
-    ObjectFrame, PositionError, Preset, RtMode, Scheme, Sliding,
+    ContactDetection, ContactHysteresis, ContactMass, InternalControl, ObjectFrame, PositionError,
+    Preset, Scheme, Sliding,
 };
 pub use paper::paper_system;
 
@@ -35,8 +35,6 @@ pub struct Config<T: RealField + Copy> {
     pub(crate) initial: InitialEstimates<T>,
     pub(crate) bounds: ParamBounds<T>,
     pub(crate) limits: Limits<T>,
-    pub(crate) rt: RtMode<T>,
-    pub(crate) feedforward: ForceFeedforward,
     pub(crate) contact_mass: ContactMass,
     pub(crate) sliding: Sliding,
     pub(crate) rls: RlsConfig<T>,
@@ -80,17 +78,9 @@ impl<T: RealField + Copy> Config<T> {
     pub fn gravity(&self) -> T {
         self.gravity
     }
-    /// The `R_t` mode.
-    pub fn rt(&self) -> RtMode<T> {
-        self.rt
-    }
     /// The sliding-variable variant.
     pub fn sliding(&self) -> Sliding {
         self.sliding
-    }
-    /// The force feedforward choice.
-    pub fn feedforward(&self) -> ForceFeedforward {
-        self.feedforward
     }
     /// The contact-estimator mass source.
     pub fn contact_mass(&self) -> ContactMass {

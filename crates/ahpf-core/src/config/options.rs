@@ -36,37 +36,6 @@ impl Scheme {
     }
 }
 
-/// How `R_t` (eqs. 58–59, garbled in the paper) is formed. Only `R_t J_tᵀ` is ever used.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
-pub enum RtMode<T> {
-    /// `R_t = I`: the classic hybrid law.
-    Identity,
-    /// Rotate `J_tᵀ` towards orthogonality with the position-error vector
-    /// `e = K(Δx̂_t + αx̃_t)` (the purpose of eq. 58): within the plane of `J_tᵀ` and the part
-    /// `e_⊥` of `e` orthogonal to it, by `φ = −atan(c |e_⊥| / (|e_⊥|² + δ²))` with
-    /// `c = J_t e`, capped at `max_angle_rad`. Exactly orthogonal for `|e_⊥| ≫ δ` (and below
-    /// the cap), smooth everywhere, `→ I` as `c → 0`.
-    Orthogonal {
-        /// Regularisation `δ`, in the units of `e` (N-like; typical 0.05).
-        delta: T,
-        /// Largest rotation, rad (typical 0.5).
-        max_angle_rad: T,
-    },
-}
-
-/// Which force values the feedforward terms `Y_ft θ̂_ft λ_t` and `Y_fI θ̂_fI λ_I` of eq. 44
-/// (and the adaptation laws 47–48) use.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "serde", derive(serde::Serialize))]
-pub enum ForceFeedforward {
-    /// The measured `λ_I` and the estimated `λ̂_t` clipped at 0: compensates the forces that
-    /// actually act, as eq. 43 requires (default).
-    Measured,
-    /// The desired `λ_Id`, `λ_td`: noise-free, exact only at the set point.
-    Desired,
-}
-
 /// Which object mass the contact-force estimator (eq. 15) uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize))]

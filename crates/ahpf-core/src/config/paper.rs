@@ -4,9 +4,8 @@
 use nalgebra::{RealField, Vector2, Vector3, Vector6};
 
 use super::{
-    Bounds, Config, ConfigBuilder, ContactDetection, ContactMass, ForceFeedforward, Gains,
-    InitialEstimates, InternalControl, Limits, ObjectFrame, ParamBounds, PositionError, RtMode,
-    Scheme, Sliding,
+    Bounds, Config, ConfigBuilder, ContactDetection, ContactMass, Gains, InitialEstimates,
+    InternalControl, Limits, ObjectFrame, ParamBounds, PositionError, Scheme, Sliding,
 };
 use crate::estimators::{InertialEstimate, RlsConfig};
 use crate::kinematics::DualArm;
@@ -127,8 +126,6 @@ impl<T: RealField + Copy> ConfigBuilder<T> {
                 initial,
                 bounds,
                 limits,
-                rt: RtMode::Identity,
-                feedforward: ForceFeedforward::Measured,
                 contact_mass,
                 sliding: Sliding::Paper,
                 rls: RlsConfig::standard(),

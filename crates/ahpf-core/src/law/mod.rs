@@ -33,7 +33,6 @@ use crate::estimators::{ComEstimator, RlsEstimator, VisionFilter};
 use crate::types::{Command, Measurement, Reference};
 
 pub use adaptation::AtBound;
-pub use reference::rt_jt;
 use state::Previous;
 pub use state::{BoundTimes, Diagnostics, Estimates, State};
 pub use tare::{TarePhase, TareStatus};

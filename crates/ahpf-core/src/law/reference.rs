@@ -5,7 +5,7 @@
 
 use nalgebra::{Matrix3, RealField, SMatrix, Vector3, Vector6};
 
-use crate::config::{RtMode, Sliding};
+use crate::config::Sliding;
 
 use super::{join, split};
 
@@ -108,29 +108,5 @@ pub fn sliding<T: RealField + Copy>(
     match (b.transpose() * b).try_inverse() {
         Some(gi) => b * (gi * (b.transpose() * s)),
         None => s,
-    }
-}
-
-/// `R_t J_tᵀ` for the configured mode (see [`RtMode`]).
-pub fn rt_jt<T: RealField + Copy>(mode: &RtMode<T>, n3: &Vector3<T>, e: &Vector3<T>) -> Vector3<T> {
-    match *mode {
-        RtMode::Identity => *n3,
-        RtMode::Orthogonal {
-            delta,
-            max_angle_rad,
-        } => {
-            let c = n3.dot(e);
-            let e_perp = e - n3 * c;
-            let ne = e_perp.norm();
-            if !(ne > <T as approx::AbsDiffEq>::default_epsilon()) {
-                return *n3;
-            }
-            let phi = (-(c * ne) / (ne * ne + delta * delta))
-                .atan()
-                .max(-max_angle_rad)
-                .min(max_angle_rad);
-            let (s, co) = crate::trig::sin_cos(phi);
-            n3 * co + e_perp * (s / ne)
-        }
     }
 }

@@ -167,7 +167,6 @@ impl<T: RealField + Copy> Controller<T> {
             &regressors::RegressorInput {
                 trig: ms.trig,
                 m,
-                r,
                 geom,
                 basis,
                 internal: ms.internal,

@@ -1,8 +1,8 @@
 //! The controller options shared by `Controller(...)` and `Simulation(...)`: gain preset and
-//! overrides, `R_t`, sliding variable, force feedforward, contact mass, input limits, vision
+//! overrides, sliding variable, contact mass, input limits, vision
 //! filter. Each maps onto `ahpf_core::ConfigBuilder`; the builder validates.
 
-use ahpf_core::config::{ContactMass, ForceFeedforward, Limits, RtMode, Sliding};
+use ahpf_core::config::{ContactMass, Limits, Sliding};
 use ahpf_core::{Config, ConfigBuilder, Gains};
 use ahpf_sim::runner::default_controller_config;
 use ahpf_sim::{Preset, Scheme};
@@ -112,51 +112,8 @@ gains_dict! {
 }
 
 choice!(
-    /// `R_t` by name.
-    RtName { Identity = "identity", Orthogonal = "orthogonal" }
-);
-
-/// `R_t` as a dict.
-#[derive(Clone, Copy, Debug, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RtDict {
-    /// `"identity"` or `"orthogonal"` (default).
-    pub mode: Option<RtName>,
-    /// Regularisation `δ` of the orthogonal rotation (typical 0.05).
-    pub delta: Option<Real>,
-    /// Largest rotation, rad (typical 0.5).
-    pub max_angle_rad: Option<Real>,
-}
-
-/// `R_t = orthogonal`'s default regularisation and cap (`RtMode::Orthogonal`'s docs).
-const RT_DELTA: f64 = 0.05;
-const RT_MAX_ANGLE_RAD: f64 = 0.5;
-
-fn rt_mode(v: &NameOr<RtName, RtDict>) -> RtMode<f64> {
-    let (mode, delta, max_angle) = match v {
-        NameOr::Name(n) => (*n, None, None),
-        NameOr::Dict(d) => (
-            d.mode.unwrap_or(RtName::Orthogonal),
-            d.delta,
-            d.max_angle_rad,
-        ),
-    };
-    match mode {
-        RtName::Identity => RtMode::Identity,
-        RtName::Orthogonal => RtMode::Orthogonal {
-            delta: delta.map_or(RT_DELTA, |r| r.0),
-            max_angle_rad: max_angle.map_or(RT_MAX_ANGLE_RAD, |r| r.0),
-        },
-    }
-}
-
-choice!(
     /// The sliding variable.
     SlidingName { Paper = "paper", ChainProjected = "chain_projected" }
-);
-choice!(
-    /// The force feedforward.
-    FeedforwardName { Measured = "measured", Desired = "desired" }
 );
 choice!(
     /// The object mass of the contact-force estimator.
@@ -281,12 +238,8 @@ pub struct ControllerSettings {
     /// A preset name or a dict of overrides (default: the simulator's default preset,
     /// `full-wrench`; `paper` is the paper's law).
     pub gains: Option<NameOr<PresetName, GainsDict>>,
-    /// `R_t`: `"identity"`, `"orthogonal"` or a dict (default: the preset's).
-    pub rt: Option<NameOr<RtName, RtDict>>,
     /// `"paper"` or `"chain_projected"` (default: the preset's).
     pub sliding: Option<SlidingName>,
-    /// `"measured"` or `"desired"` (default: the preset's).
-    pub feedforward: Option<FeedforwardName>,
     /// `"identified"`, `"adaptive"` or `"fixed"` (default: the preset's).
     pub contact_mass: Option<ContactMassName>,
     /// Input-limit overrides.
@@ -338,19 +291,10 @@ impl ControllerSettings {
             d.apply(&mut g);
             b = b.gains(g);
         }
-        if let Some(rt) = &self.rt {
-            b = b.rt(rt_mode(rt));
-        }
         if let Some(s) = self.sliding {
             b = b.sliding(match s {
                 SlidingName::Paper => Sliding::Paper,
                 SlidingName::ChainProjected => Sliding::ChainProjected,
-            });
-        }
-        if let Some(f) = self.feedforward {
-            b = b.feedforward(match f {
-                FeedforwardName::Measured => ForceFeedforward::Measured,
-                FeedforwardName::Desired => ForceFeedforward::Desired,
             });
         }
         if let Some(m) = self.contact_mass {

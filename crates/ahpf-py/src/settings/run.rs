@@ -11,8 +11,7 @@ use serde::Deserialize;
 
 use super::bad;
 use super::controller::{
-    ContactMassName, ControllerSettings, FeedforwardName, GainsDict, LimitsDict, PresetName,
-    RtDict, RtName, SchemeName, SlidingName,
+    ContactMassName, ControllerSettings, GainsDict, LimitsDict, PresetName, SchemeName, SlidingName,
 };
 use super::values::{Blend, Count, Finite, NameOr, PerArm3, Real, SecondsOrFalse, Seed, Vector};
 use crate::errors;
@@ -253,12 +252,8 @@ pub struct RunSettings {
     pub controller: Option<SchemeName>,
     /// See [`ControllerSettings::gains`].
     pub gains: Option<NameOr<PresetName, GainsDict>>,
-    /// See [`ControllerSettings::rt`].
-    pub rt: Option<NameOr<RtName, RtDict>>,
     /// See [`ControllerSettings::sliding`].
     pub sliding: Option<SlidingName>,
-    /// See [`ControllerSettings::feedforward`].
-    pub feedforward: Option<FeedforwardName>,
     /// See [`ControllerSettings::contact_mass`].
     pub contact_mass: Option<ContactMassName>,
     /// See [`ControllerSettings::limits`].
@@ -312,9 +307,7 @@ impl RunSettings {
         let cfg = ControllerSettings {
             scheme: Some(scheme),
             gains: self.gains,
-            rt: self.rt,
             sliding: self.sliding,
-            feedforward: self.feedforward,
             contact_mass: self.contact_mass,
             limits: self.limits,
             vision_filter: self.vision_filter,

@@ -168,7 +168,7 @@ mod tests {
         cfg.scheme = Scheme::Chpf;
         let mut est = c.state.est;
         let trig = cfg.arm.trig(&f.m.q);
-        let reg = f.regressors(&c, &r, &c.forces, &cfg);
+        let reg = f.regressors(&c, &c.forces, &cfg);
         let pay = crate::law::stages::payload::identified_payload(
             &cfg,
             c.state.rls(),

@@ -121,7 +121,7 @@ mod terms_tests {
         let cfg = f.ctrl.config();
         let r = f.reference();
         let c = f.chain(&r, &Vector3::new(10.0, 0.0, 0.0));
-        let reg = f.regressors(&c, &r, &c.forces, cfg);
+        let reg = f.regressors(&c, &c.forces, cfg);
         let e = rates::internal_directions(c.basis.as_ref(), &c.geom);
         let mut with_c = c.tip.c;
         with_c.x = 1.0;

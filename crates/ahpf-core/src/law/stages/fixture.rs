@@ -174,7 +174,6 @@ impl Fixture {
     pub fn regressors(
         &self,
         c: &Chain,
-        r: &Reference<f64>,
         forces: &super::forces::ForceErrors<f64>,
         cfg: &crate::Config<f64>,
     ) -> super::regressors::Regressors<f64> {
@@ -184,7 +183,6 @@ impl Fixture {
             &super::regressors::RegressorInput {
                 trig: &trig,
                 m: &self.m,
-                r,
                 geom: &c.geom,
                 basis: c.basis.as_ref(),
                 internal: &c.internal,

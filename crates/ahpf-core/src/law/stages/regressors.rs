@@ -4,7 +4,7 @@
 
 use nalgebra::{RealField, Vector3};
 
-use crate::config::{Config, ForceFeedforward};
+use crate::config::Config;
 use crate::grasp::GraspGeometry;
 use crate::kinematics::DualTrig;
 use crate::law::internal::InternalBasis;
@@ -12,7 +12,7 @@ use crate::regressors::{
     ArmRegressor, LambdaMap, ObjectRegressor, arm_dynamics_regressors, contact_regressor_with,
     internal_regressor_with, object_regressor_with,
 };
-use crate::types::{Measurement, Reference};
+use crate::types::Measurement;
 
 use super::forces::ForceErrors;
 use super::grasp::InternalMeasurement;
@@ -40,7 +40,6 @@ pub(in crate::law) struct Regressors<T: RealField + Copy> {
 pub(in crate::law) struct RegressorInput<'a, T: RealField + Copy> {
     pub trig: &'a DualTrig<T>,
     pub m: &'a Measurement<T>,
-    pub r: &'a Reference<T>,
     pub geom: &'a GraspGeometry<T>,
     pub basis: Option<&'a InternalBasis<T>>,
     pub internal: &'a InternalMeasurement<T>,
@@ -63,17 +62,9 @@ pub(in crate::law) fn regressors<T: RealField + Copy>(
     let y_d = arm_dynamics_regressors(trig, &i.m.qd, &mo.qd_r, &mo.qdd_r, gravity);
     let xdd_or = geom.tip_map_dot_times(i.omega, i.xd_tr) + geom.tip_map * mo.xdd_tr;
     let y_jod = object_regressor_with(trig, &geom.p, &xdd_or, gravity);
-    let (lam_t, lam_i) = match cfg.feedforward {
-        ForceFeedforward::Measured => (i.forces.lambda_t_hat.max(zero), i.internal.lambda_i_meas),
-        ForceFeedforward::Desired => (
-            if i.surf.point.is_some() {
-                i.r.lambda_td
-            } else {
-                zero
-            },
-            i.internal.lambda_id_used,
-        ),
-    };
+    // The measured forces, the contact estimate clipped at 0: the feedforward compensates
+    // the forces that act, as eq. 43 requires.
+    let (lam_t, lam_i) = (i.forces.lambda_t_hat.max(zero), i.internal.lambda_i_meas);
     // Y_fI θ̂_fI λ_I: the paper's one column, or Y_fI of the whole internal wrench E λ_I
     // (Y_fI is linear in the wrench, so this is Σ_j Y_fI(E_j) λ_I,j).
     let (y_fi, y_fi_scale) = match i.basis {
@@ -108,7 +99,7 @@ mod tests {
         let trig = cfg.arm.trig(&f.m.q);
         let mut forces = c.forces;
         forces.lambda_t_hat = -3.0;
-        let reg = f.regressors(&c, &r, &forces, cfg);
+        let reg = f.regressors(&c, &forces, cfg);
         assert!(reg.y_ft.is_none());
         assert_eq!(
             reg.lam_t, 0.0,

@@ -5,7 +5,7 @@
 use nalgebra::{Matrix3, RealField, Vector3};
 
 use crate::config::{Config, ContactDetection, PositionError};
-use crate::law::{reference, rt_jt};
+use crate::law::reference;
 use crate::surface::SurfacePoint;
 use crate::types::Reference;
 
@@ -108,8 +108,9 @@ pub(in crate::law) fn tip_errors<T: RealField + Copy>(
     };
     let dx_hat = r.xd_td - xd_t_hat;
     let e_p = (dx_hat + x_tilde * g.alpha) * g.k;
+    // `R_t J_tᵀ` with `R_t = I` (eqs. 58–59 are garbled in the paper; `docs/law.md`).
     let c = if surf.point.is_some() {
-        rt_jt(&cfg.rt, n3, &e_p)
+        *n3
     } else {
         Vector3::zeros()
     };
