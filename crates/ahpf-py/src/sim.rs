@@ -197,6 +197,25 @@ impl Simulation {
         }
     }
 
+    /// Advances the plant one period under the joint torques ``tau`` (6, N·m, arm 1 first)
+    /// without the simulation's own controller: close your own controller (``Controller``)
+    /// around this plant, reading ``plant_state()``. Raises ``SimulationError`` if the plant
+    /// fails, ``ValueError`` for a torque that is not 6 finite numbers.
+    fn apply_torque(&mut self, tau: &Bound<'_, PyAny>) -> PyResult<()> {
+        let tau = crate::args::floats::<6>(tau, "tau", &[6])?;
+        let sim = self.live()?;
+        match catch_unwind(AssertUnwindSafe(|| sim.apply_torque(&tau))) {
+            Err(p) => {
+                self.sim = None;
+                Err(errors::InternalError::new_err(format!(
+                    "Simulation.apply_torque: Rust panic: {}",
+                    errors::panic_text(p.as_ref())
+                )))
+            }
+            Ok(r) => r.map_err(|e| errors::run_error(&e)),
+        }
+    }
+
     /// Runs to the scenario's end (continuing after any `step()` calls) with the GIL
     /// released, writing an MCAP trace to `mcap` if given. Returns the whole run as a
     /// `Trace` with `.metrics`; a controller fault ends the run early and is reported in

@@ -205,6 +205,16 @@ impl Simulation {
         }
     }
 
+    /// Advances the plant one control period under the joint torques `tau` (N·m, arm 1
+    /// first) without the simulation's controller: for a controller of the caller's own
+    /// (the Python `Controller`, a C loop) closed around this plant, reading
+    /// [`Self::plant_state`]. The scenario's clock and the sensors are not involved; mixing
+    /// it with [`Self::step`] on one simulation is the caller's choice.
+    pub fn apply_torque(&mut self, tau: &[f64; 6]) -> Result<(), RunError> {
+        self.plant.step(tau)?;
+        Ok(())
+    }
+
     /// Number of control periods in the scenario.
     pub fn total_steps(&self) -> usize {
         (self.opts.scenario.duration_s / self.opts.plant.dt_s).round() as usize
