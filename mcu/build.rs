@@ -10,4 +10,5 @@ fn main() {
     println!("cargo:rerun-if-changed=memory-mps2.x");
     println!("cargo:rerun-if-changed=build.rs");
     println!("cargo:rerun-if-env-changed=AHPF_MCU_NAME");
+    println!("cargo:rerun-if-env-changed=AHPF_MCU_VARIANT");
 }

@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
 # Builds mcu/ (the ahpf-testbed S2 closed loop on a Cortex-M) for three variants, runs each
 # under QEMU with exact instruction counting, fails if any run fails, and prints a table:
-# instructions per AHPF control cycle, flash and RAM sizes, stack high-water marks.
+# instructions per AHPF control cycle, flash and RAM sizes, stack high-water marks. Each run
+# drives two laws: the tuned paper law (10 000 S2 cycles) and the default law (its 10 000-step
+# tare, then 10 000 S2 cycles), the default law against the variant's instruction budget
+# (mcu/src/main.rs `budget`, docs/mcu.md "Deadlines"): a missed enforced budget fails the run.
 #
 #   scripts/mcu.sh                 # all three variants
 #   MCU_VARIANTS="m4-f32" scripts/mcu.sh
@@ -86,7 +89,7 @@ for v in $variants; do
     cd mcu
     CARGO_TARGET_DIR="$tdir" \
       CARGO_TARGET_THUMBV7EM_NONE_EABIHF_RUSTFLAGS="-C target-cpu=$cpu" \
-      AHPF_MCU_NAME="$name" \
+      AHPF_MCU_NAME="$name" AHPF_MCU_VARIANT="$v" \
       "$cargo_bin" build --release --locked --features "$scalar"
   )
   cp "$tdir/thumbv7em-none-eabihf/release/ahpf-mcu" "$elf"
@@ -126,16 +129,23 @@ for v in $variants; do
   bss=$(sec .bss) uninit=$(sec .uninit)
   flash=$((vt + text + rodata + data))
   ram=$((data + bss + uninit))
-  result=$(grep -m1 ' RESULT ' "$log" || true)
-  field() { sed -n "s/.* $1=\([0-9]*\).*/\1/p" <<<"$result"; }
-  mean=$(field instr_mean) median=$(field instr_median) p99=$(field instr_p99) max=$(field instr_max)
-  stk=$(field stack) stk_total=$(field stack_total)
-  rows+=("| $cpu ($board) | $scalar | ${mean:-?} | ${median:-?} | ${p99:-?} | ${max:-?} | $text | $rodata | $flash | $ram | ${stk:-?} | ${stk_total:-?} | $rc |")
+  # One row per law and phase (RESULT lines of the firmware).
+  for lp in "paper s2" "default tare" "default s2"; do
+    set -- $lp
+    result=$(grep -m1 " RESULT law=$1 phase=$2 " "$log" || true)
+    field() { sed -n "s/.* $1=\([0-9a-z]*\).*/\1/p" <<<"$result"; }
+    mean=$(field instr_mean) median=$(field instr_median) p99=$(field instr_p99) max=$(field instr_max)
+    max_at=$(field instr_max_at) over=$(field over2x) stk=$(field stack) stk_total=$(field stack_total)
+    budget=$(field budget)
+    [ "$1" = paper ] && budget="-"
+    rows+=("| $cpu ($board) | $scalar | $1 | $2 | ${mean:-?} | ${median:-?} | ${p99:-?} | ${max:-?} (${max_at:-?}) | ${over:-?} | $text | $rodata | $flash | $ram | ${stk:-?} | ${stk_total:-?} | ${budget:-?} | $rc |")
+  done
+  grep ' budget ' "$log" || true
 done
 
-step "results (instructions per AHPF control cycle over the 10 000 cycles: mean = total/10 000; median and p99 to 256)"
-echo "| CPU (QEMU board) | controller scalar | instr/cycle mean | median | p99 | max | .text B | .rodata B | flash B | RAM (.data+.bss) B | stack of one step B | stack of the program B | exit |"
-echo "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+step "results (instructions per AHPF control cycle over each phase's 10 000 cycles: mean = total/10 000; median and p99 to 256; max with its cycle; steps over twice the median)"
+echo "| CPU (QEMU board) | controller scalar | law | phase | instr/cycle mean | median | p99 | max (cycle) | > 2x median | .text B | .rodata B | flash B | RAM (.data+.bss) B | stack of one step B | stack of the program B | budget | exit |"
+echo "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|"
 printf '%s\n' "${rows[@]}"
 echo "(flash = .vector_table + .text + .rodata + .data: the whole image, i.e. controller, plant, testbed loop and formatting)"
 if [ "$failed" -ne 0 ]; then

@@ -2,8 +2,10 @@
 //! under QEMU's MPS2 boards (`mps2-an386`, `mps2-an500`) by `scripts/mcu.sh`.
 //!
 //! One binary per controller scalar type (cargo feature `f32` or `f64`; the plant is always
-//! `f64`, in software double precision on the M4F). It runs 10 000 AHPF cycles against the
-//! testbed's plant, checks them against the same bars as `firmware/` and exits through
+//! `f64`, in software double precision on the M4F). It runs the testbed's two laws against
+//! its plant: the tuned paper law (10 000 S2 cycles) and the default law (its 10 000-cycle
+//! tare, then 10 000 S2 cycles) with this variant's instruction budget ([`budget`]), checks
+//! them against the same bars as `firmware/` and exits through
 //! semihosting `SYS_EXIT_EXTENDED` with the testbed's exit code (0 pass, 1 a check failed,
 //! 2 a step was rejected, 3 the plant failed, 4 bad configuration, 101 panic), which QEMU
 //! returns as its own exit status.
@@ -34,7 +36,7 @@ type Scalar = f64;
 
 use core::fmt::Write as _;
 
-use ahpf_testbed::{Board, EXIT_CHECK, Usage, exit_code, say};
+use ahpf_testbed::{Board, Budget, EXIT_CHECK, InstructionStats, Law, Limit, Limits, Usage, say};
 use cortex_m::peripheral::{SYST, syst::SystClkSource};
 use cortex_m_rt::entry;
 use cortex_m_semihosting::hio::{self, HostStream};
@@ -44,6 +46,63 @@ const NAME: &str = match option_env!("AHPF_MCU_NAME") {
     Some(n) => n,
     None => "ahpf-mcu",
 };
+
+/// The variant (`m4-f32`, `m7-f64`, `m7-f32`; set by `scripts/mcu.sh`), for its budget.
+const VARIANT: &str = match option_env!("AHPF_MCU_VARIANT") {
+    Some(v) => v,
+    None => "",
+};
+
+/// Instruction budget of one `Controller::step` of the default law on this variant
+/// (`docs/mcu.md`, "Deadlines"): M4F `f32` median ≤ 25 000 and worst ≤ 40 000, M7 `f64`
+/// median ≤ 30 000, for the tare's steps and the S2 steps alike. Each limit is enforced
+/// (a miss fails the run) where the law meets it today and reported (printed `NOT MET`,
+/// the run's result unchanged) where it does not yet: on the M4F the worst step of both
+/// phases (the RLS prior reweighting at every residual-scale block, ≈ 34 000 instructions
+/// over the median) and the tare's median (its maneuver's three libm `sincosf` calls in
+/// software double precision). The M7 `f32` has no budget of its own: the M7 `f64` median
+/// is reported for it.
+fn budget() -> Budget {
+    let enforced = |max| {
+        Some(Limit {
+            max,
+            enforced: true,
+        })
+    };
+    let reported = |max| {
+        Some(Limit {
+            max,
+            enforced: false,
+        })
+    };
+    match VARIANT {
+        "m4-f32" => Budget {
+            tare: Limits {
+                median: reported(25_000),
+                worst: reported(40_000),
+            },
+            s2: Limits {
+                median: enforced(25_000),
+                worst: reported(40_000),
+            },
+        },
+        "m7-f64" => {
+            let l = Limits {
+                median: enforced(30_000),
+                worst: None,
+            };
+            Budget { tare: l, s2: l }
+        }
+        "m7-f32" => {
+            let l = Limits {
+                median: reported(30_000),
+                worst: None,
+            };
+            Budget { tare: l, s2: l }
+        }
+        _ => Budget::default(),
+    }
+}
 
 /// Guest instructions per SysTick tick with `-icount shift=0` on a 25 MHz MPS2 board:
 /// 1 ns per instruction, 40 ns per tick.
@@ -190,24 +249,36 @@ fn main() -> ! {
         );
         exit(EXIT_CHECK)
     }
-    let r = ahpf_testbed::run::<Scalar, _>(&mut b, NAME);
-    let code = exit_code(&r);
-    if let Ok(s) = &r
-        && let Some(i) = s.instructions
-    {
-        // One machine-readable line for scripts/mcu.sh.
-        let stack_total = b.stack_total;
-        say!(
-            &mut b,
-            "{NAME}: RESULT instr_mean={} instr_median={} instr_p99={} instr_max={} instr_min={} stack={} stack_total={} exit={code}",
-            i.total / ahpf_testbed::CYCLES as u64,
-            i.median,
-            i.p99,
-            i.max,
-            i.min,
-            s.stack_max,
-            stack_total
-        );
+    let mut code = ahpf_testbed::EXIT_OK;
+    for (law, tag, budget) in [
+        (Law::Paper, "paper", Budget::default()),
+        (Law::Default, "default", budget()),
+    ] {
+        let r = ahpf_testbed::run_law::<Scalar, _>(&mut b, NAME, law, &budget);
+        let c = ahpf_testbed::exit_code(&r);
+        code = ahpf_testbed::worse(code, c);
+        let Ok(s) = &r else { continue };
+        // Machine-readable lines for scripts/mcu.sh, one per law and phase.
+        let phases: [(&str, Option<InstructionStats>, usize); 2] = [
+            ("tare", s.tare_instructions, s.tare_stack_max),
+            ("s2", s.instructions, s.stack_max),
+        ];
+        for (phase, i, stack) in phases {
+            let Some(i) = i else { continue };
+            let stack_total = b.stack_total;
+            say!(
+                &mut b,
+                "{NAME}: RESULT law={tag} phase={phase} instr_mean={} instr_median={} instr_p99={} instr_max={} instr_max_at={} instr_min={} over2x={} stack={stack} stack_total={stack_total} budget={} exit={c}",
+                i.mean(),
+                i.median,
+                i.p99,
+                i.max,
+                i.max_at,
+                i.min,
+                i.over_twice_median,
+                if s.budget_met { "met" } else { "missed" }
+            );
+        }
     }
     b.syst.disable_counter();
     if code == 0 {

@@ -171,14 +171,24 @@ pub struct Limit {
     pub enforced: bool,
 }
 
-/// The instruction budget of one `Controller::step` on a target, applied to every step of a
-/// run (tare and task alike: the deadline does not change during the tare).
+/// The limits of a [`Budget`] on one phase of a run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub struct Budget {
+pub struct Limits {
     /// Limit on the median step.
     pub median: Option<Limit>,
     /// Limit on the heaviest step.
     pub worst: Option<Limit>,
+}
+
+/// The instruction budget of one `Controller::step` on a target, per phase: the deadline is
+/// the same during the tare, but a target may meet it in one phase and not yet in the other,
+/// so each limit says whether it is enforced.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct Budget {
+    /// Limits on the tare's steps.
+    pub tare: Limits,
+    /// Limits on the S2 steps.
+    pub s2: Limits,
 }
 
 /// What a measured call cost.
@@ -528,7 +538,7 @@ fn check_budget<B: Board>(
     board: &mut B,
     name: &str,
     what: &str,
-    budget: &Budget,
+    budget: &Limits,
     s: &InstructionStats,
 ) -> bool {
     let mut met = true;
@@ -914,10 +924,10 @@ pub fn run_law<T: RealField + Copy, B: Board>(
     }
     let mut budget_met = true;
     if let Some(s) = tare.instr.as_ref() {
-        budget_met &= check_budget(board, name, "tare", budget, s);
+        budget_met &= check_budget(board, name, "tare", &budget.tare, s);
     }
     if let Some(s) = s2.instr.as_ref() {
-        budget_met &= check_budget(board, name, "S2", budget, s);
+        budget_met &= check_budget(board, name, "S2", &budget.s2, s);
     }
     if !budget_met {
         say!(board, "{name}: FAILED: instruction budget");

@@ -2,8 +2,8 @@
 //! reports a step deeper than the stack bar makes the run fail (the checks can fail).
 
 use ahpf_testbed::{
-    Board, Budget, CYCLES, EXIT_CHECK, EXIT_OK, LOOP_BARS, Law, Limit, Usage, exit_code, run,
-    run_law,
+    Board, Budget, CYCLES, EXIT_CHECK, EXIT_OK, LOOP_BARS, Law, Limit, Limits, Usage, exit_code,
+    run, run_law,
 };
 use std::fmt::Write as _;
 
@@ -100,8 +100,11 @@ fn a_missed_budget_fails_the_run_only_where_enforced() {
     for enforced in [true, false] {
         let mut b = host(1024);
         let budget = Budget {
-            median: limit(enforced),
-            worst: limit(enforced),
+            s2: Limits {
+                median: limit(enforced),
+                worst: limit(enforced),
+            },
+            ..Budget::default()
         };
         let r = run_law::<f64, _>(&mut b, "host", Law::Paper, &budget);
         let s = r.expect("completed");
