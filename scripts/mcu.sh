@@ -133,7 +133,7 @@ for v in $variants; do
   for lp in "paper s2" "default tare" "default s2"; do
     set -- $lp
     result=$(grep -m1 " RESULT law=$1 phase=$2 " "$log" || true)
-    field() { sed -n "s/.* $1=\([0-9a-z]*\).*/\1/p" <<<"$result"; }
+    field() { sed -n "s/.* $1=\([0-9A-Za-z,-]*\).*/\1/p" <<<"$result"; }
     mean=$(field instr_mean) median=$(field instr_median) p99=$(field instr_p99) max=$(field instr_max)
     max_at=$(field instr_max_at) over=$(field over2x) stk=$(field stack) stk_total=$(field stack_total)
     budget=$(field budget)

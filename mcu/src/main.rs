@@ -276,7 +276,11 @@ fn main() -> ! {
                 i.max_at,
                 i.min,
                 i.over_twice_median,
-                if s.budget_met { "met" } else { "missed" }
+                match (s.budget_met, s.budget_reported_misses) {
+                    (false, _) => "MISSED",
+                    (true, 0) => "met",
+                    (true, _) => "enforced-met,reported-NOT-MET",
+                }
             );
         }
     }

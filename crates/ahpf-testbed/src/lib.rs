@@ -303,6 +303,8 @@ pub struct Summary {
     pub tare_instructions: Option<InstructionStats>,
     /// Whether every enforced budget was met (`true` without a budget).
     pub budget_met: bool,
+    /// Reported (not enforced) limits the run did not meet.
+    pub budget_reported_misses: usize,
 }
 
 /// Why a run stopped early.
@@ -533,15 +535,16 @@ fn com_err_mm<T: RealField + Copy>(com: &Vector2<T>, plant: &Plant) -> f64 {
 }
 
 /// Checks one budget against one phase's statistics; returns whether every enforced limit
-/// was met.
+/// was met, and how many reported limits were not.
 fn check_budget<B: Board>(
     board: &mut B,
     name: &str,
     what: &str,
     budget: &Limits,
     s: &InstructionStats,
-) -> bool {
+) -> (bool, usize) {
     let mut met = true;
+    let mut reported = 0;
     for (label, limit, got) in [
         ("median", budget.median, s.median),
         ("worst", budget.worst, s.max),
@@ -562,8 +565,11 @@ fn check_budget<B: Board>(
         if !ok && l.enforced {
             met = false;
         }
+        if !ok && !l.enforced {
+            reported += 1;
+        }
     }
-    met
+    (met, reported)
 }
 
 /// One 10 s closed-loop run of S2 with `Controller<T>` and [`Law::Paper`], no budget: see
@@ -923,11 +929,16 @@ pub fn run_law<T: RealField + Copy, B: Board>(
         }
     }
     let mut budget_met = true;
-    if let Some(s) = tare.instr.as_ref() {
-        budget_met &= check_budget(board, name, "tare", &budget.tare, s);
-    }
-    if let Some(s) = s2.instr.as_ref() {
-        budget_met &= check_budget(board, name, "S2", &budget.s2, s);
+    let mut budget_reported_misses = 0;
+    for (what, limits, stats) in [
+        ("tare", &budget.tare, tare.instr.as_ref()),
+        ("S2", &budget.s2, s2.instr.as_ref()),
+    ] {
+        if let Some(s) = stats {
+            let (met, reported) = check_budget(board, name, what, limits, s);
+            budget_met &= met;
+            budget_reported_misses += reported;
+        }
     }
     if !budget_met {
         say!(board, "{name}: FAILED: instruction budget");
@@ -942,6 +953,7 @@ pub fn run_law<T: RealField + Copy, B: Board>(
         tare_stack_max: tare.stack_max,
         tare_instructions: tare.instr,
         budget_met,
+        budget_reported_misses,
     })
 }
 

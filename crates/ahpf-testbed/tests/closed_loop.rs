@@ -110,6 +110,7 @@ fn a_missed_budget_fails_the_run_only_where_enforced() {
         let s = r.expect("completed");
         assert_eq!(s.passed, !enforced, "{}", b.out);
         assert_eq!(s.budget_met, !enforced, "{}", b.out);
+        assert_eq!(s.budget_reported_misses, if enforced { 0 } else { 2 });
         let mark = if enforced {
             "S2: budget worst <= 999: 1000 MISSED (enforced)"
         } else {
