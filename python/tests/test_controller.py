@@ -126,6 +126,13 @@ def test_config_options_are_accepted():
     assert fresh(vision_filter=False).vision_filter is None
 
 
+@pytest.mark.parametrize("option", ["rt", "feedforward"])
+def test_removed_options_are_unknown_keywords(option):
+    """R_t = I and the measured-force feedforward are the law: no option selects another."""
+    with pytest.raises(TypeError, match=f"unknown field `{option}`"):
+        ahpf.Controller("ahpf", **{option: "identity"})
+
+
 @pytest.mark.parametrize(
     "kw, word",
     [
@@ -135,9 +142,7 @@ def test_config_options_are_accepted():
         (dict(gains={"preset": "fast"}), "preset"),
         (dict(gains={"k_p": -1.0}), "k_p"),
         (dict(gains={"k_p": float("nan")}), "k_p"),
-        (dict(rt="identity"), "rt"),  # R_t = I is the only law: no option
         (dict(sliding="projected"), "sliding"),
-        (dict(feedforward="measured"), "feedforward"),  # the measured forces, no option
         (dict(contact_mass="known"), "contact_mass"),
         (dict(limits={"tau": 1.0}), "tau"),
         (dict(limits={"tau_max": [1.0, 2.0]}), "tau_max"),
