@@ -526,6 +526,27 @@ impl fmt::Write for Line {
 }
 
 /// Distance of the identified COM from the plant's, mm.
+/// Every torque of `cmd` finite and within `tau_max` (N·m).
+fn torque_ok<T: RealField + Copy>(cmd: &Command<T>, tau_max: &nalgebra::Vector6<T>) -> bool {
+    let finite = cmd.tau.iter().all(|v| v.is_finite());
+    finite
+        && cmd
+            .tau
+            .iter()
+            .zip(tau_max.iter())
+            .all(|(t, l)| t.abs() <= *l)
+}
+
+/// What a step did, for the heaviest-steps record.
+fn heavy_step<T: RealField + Copy>(cmd: &Command<T>, saturated: bool) -> HeavyStep {
+    HeavyStep {
+        in_contact: cmd.diagnostics.in_contact,
+        force_terms: cmd.diagnostics.force_terms_active,
+        saturated,
+        ..HeavyStep::default()
+    }
+}
+
 fn com_err_mm<T: RealField + Copy>(com: &Vector2<T>, plant: &Plant) -> f64 {
     let c = Vector2::new(
         com.x.to_subset().unwrap_or(f64::NAN),
@@ -672,23 +693,8 @@ pub fn run_law<T: RealField + Copy, B: Board>(
                 tare_active += 1;
             }
             let sat = cmd.saturated.iter().any(|s| *s);
-            tare.add(
-                k,
-                &used,
-                HeavyStep {
-                    in_contact: cmd.diagnostics.in_contact,
-                    force_terms: cmd.diagnostics.force_terms_active,
-                    saturated: sat,
-                    ..HeavyStep::default()
-                },
-            );
-            let finite = cmd.tau.iter().all(|v| v.is_finite());
-            let bounded = cmd
-                .tau
-                .iter()
-                .zip(tau_max.iter())
-                .all(|(t, l)| t.abs() <= *l);
-            if !(finite && bounded) {
+            tare.add(k, &used, heavy_step(&cmd, sat));
+            if !torque_ok(&cmd, &tau_max) {
                 say!(
                     board,
                     "{name}: tare step {k}: torque not finite or beyond tau_max"
@@ -791,23 +797,8 @@ pub fn run_law<T: RealField + Copy, B: Board>(
             }
         };
         let sat = cmd.saturated.iter().any(|s| *s);
-        s2.add(
-            k,
-            &used,
-            HeavyStep {
-                in_contact: cmd.diagnostics.in_contact,
-                force_terms: cmd.diagnostics.force_terms_active,
-                saturated: sat,
-                ..HeavyStep::default()
-            },
-        );
-        let finite = cmd.tau.iter().all(|v| v.is_finite());
-        let bounded = cmd
-            .tau
-            .iter()
-            .zip(tau_max.iter())
-            .all(|(t, l)| t.abs() <= *l);
-        if !(finite && bounded) {
+        s2.add(k, &used, heavy_step(&cmd, sat));
+        if !torque_ok(&cmd, &tau_max) {
             say!(
                 board,
                 "{name}: step {k}: torque not finite or beyond tau_max"
